@@ -1,0 +1,1 @@
+"""MAVLink vehicle endpoint fed by the running simulation (the only package importing pymavlink)."""
