@@ -1,0 +1,576 @@
+<?xml version="1.0"?>
+<fdm_config name="afcuas" version="2.0" release="ALPHA"
+    xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+    xsi:noNamespaceSchemaLocation="http://jsbsim.sourceforge.net/JSBSim.xsd">
+
+  <fileheader>
+    <author>afcsim contributors</author>
+    <filecreationdate>2026-12-13</filecreationdate>
+    <version>0.1</version>
+    <description>Group-3 UAS (47.5 ft span, 1700 lbf, Continental O-200) whose ailerons are
+      replaced by circulation-control blowing slots (the AFC roll channel).</description>
+    <note>All coefficients are derived from the geometry by the linear design method in
+      aircraft/design.py; DERIVATION.md beside this file gives every number, its formula
+      and source. Coefficients are about the design centre of gravity, which is also the
+      aerodynamic reference point. Loads in plain JSBSim:
+        fdm = jsbsim.FGFDMExec(root); fdm.load_model("afcuas")
+      with root the directory that holds aircraft/, engine/, systems/ and scripts/.</note>
+  </fileheader>
+
+  <metrics>
+    <wingarea unit="FT2"> 270.75 </wingarea>
+    <wingspan unit="FT"> 47.5 </wingspan>
+    <chord unit="FT"> 5.7 </chord>
+    <htailarea unit="FT2"> 51.44 </htailarea>
+    <htailarm unit="FT"> 15.0 </htailarm>
+    <vtailarea unit="FT2"> 30.01 </vtailarea>
+    <vtailarm unit="FT"> 15.0 </vtailarm>
+    <!-- The design CG (28 % chord, wing leading edge at x = 110 in). -->
+    <location name="AERORP" unit="IN">
+      <x> 129.15 </x> <y> 0.0 </y> <z> 0.0 </z>
+    </location>
+    <location name="EYEPOINT" unit="IN">
+      <x> 40.0 </x> <y> 0.0 </y> <z> 6.0 </z>
+    </location>
+    <location name="VRP" unit="IN">
+      <x> 129.15 </x> <y> 0.0 </y> <z> 0.0 </z>
+    </location>
+  </metrics>
+
+  <mass_balance>
+    <!-- Empty values: with the point masses and the fuel below they give the total
+         inertia of Roskam's radii of gyration (Ixx 1863, Iyy 1443, Izz 2825 slug ft2)
+         and 1700 lbf with the CG at the design CG. -->
+    <ixx unit="SLUG*FT2"> 1741.5 </ixx>
+    <iyy unit="SLUG*FT2"> 1341.8 </iyy>
+    <izz unit="SLUG*FT2"> 2609.2 </izz>
+    <ixz unit="SLUG*FT2"> 0.0 </ixz>
+    <emptywt unit="LBS"> 1398.0 </emptywt>
+    <location name="CG" unit="IN">
+      <x> 129.07 </x> <y> 0.0 </y> <z> 0.0 </z>
+    </location>
+    <pointmass name="AFC compressor and power supply">
+      <weight unit="LBS"> 95.0 </weight>
+      <location unit="IN"> <x> 169.15 </x> <y> 0.0 </y> <z> -4.0 </z> </location>
+    </pointmass>
+    <pointmass name="AFC supply tank">
+      <weight unit="LBS"> 10.0 </weight>
+      <location unit="IN"> <x> 129.15 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+    </pointmass>
+    <pointmass name="AFC ducting port">
+      <weight unit="LBS"> 3.5 </weight>
+      <location unit="IN"> <x> 144.2 </x> <y> -108.0 </y> <z> 24.0 </z> </location>
+    </pointmass>
+    <pointmass name="AFC ducting starboard">
+      <weight unit="LBS"> 3.5 </weight>
+      <location unit="IN"> <x> 144.2 </x> <y> 108.0 </y> <z> 24.0 </z> </location>
+    </pointmass>
+    <pointmass name="AFC plenum port">
+      <weight unit="LBS"> 5.0 </weight>
+      <location unit="IN"> <x> 164.72 </x> <y> -216.0 </y> <z> 24.0 </z> </location>
+    </pointmass>
+    <pointmass name="AFC plenum starboard">
+      <weight unit="LBS"> 5.0 </weight>
+      <location unit="IN"> <x> 164.72 </x> <y> 216.0 </y> <z> 24.0 </z> </location>
+    </pointmass>
+    <pointmass name="payload">
+      <weight unit="LBS"> 60.0 </weight>
+      <location unit="IN"> <x> 60.0 </x> <y> 0.0 </y> <z> -6.0 </z> </location>
+    </pointmass>
+  </mass_balance>
+
+  <ground_reactions>
+    <contact type="BOGEY" name="NOSE">
+      <location unit="IN"> <x> 40.0 </x> <y> 0.0 </y> <z> -40.0 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.02 </rolling_friction>
+      <spring_coeff unit="LBS/FT"> 2500 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 600 </damping_coeff>
+      <max_steer unit="DEG"> 10 </max_steer>
+      <brake_group> NONE </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="BOGEY" name="LEFT_MAIN">
+      <location unit="IN"> <x> 142.0 </x> <y> -48.0 </y> <z> -40.0 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.02 </rolling_friction>
+      <spring_coeff unit="LBS/FT"> 6000 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 900 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> LEFT </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="BOGEY" name="RIGHT_MAIN">
+      <location unit="IN"> <x> 142.0 </x> <y> 48.0 </y> <z> -40.0 </z> </location>
+      <static_friction> 0.8 </static_friction>
+      <dynamic_friction> 0.5 </dynamic_friction>
+      <rolling_friction> 0.02 </rolling_friction>
+      <spring_coeff unit="LBS/FT"> 6000 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 900 </damping_coeff>
+      <max_steer unit="DEG"> 0 </max_steer>
+      <brake_group> RIGHT </brake_group>
+      <retractable> 0 </retractable>
+    </contact>
+    <contact type="STRUCTURE" name="TAIL">
+      <location unit="IN"> <x> 320.0 </x> <y> 0.0 </y> <z> -12.0 </z> </location>
+      <static_friction> 0.2 </static_friction>
+      <dynamic_friction> 0.2 </dynamic_friction>
+      <spring_coeff unit="LBS/FT"> 20000 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 1000 </damping_coeff>
+    </contact>
+    <contact type="STRUCTURE" name="LEFT_TIP">
+      <location unit="IN"> <x> 129.0 </x> <y> -285.0 </y> <z> 49.0 </z> </location>
+      <static_friction> 0.2 </static_friction>
+      <dynamic_friction> 0.2 </dynamic_friction>
+      <spring_coeff unit="LBS/FT"> 10000 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 2000 </damping_coeff>
+    </contact>
+    <contact type="STRUCTURE" name="RIGHT_TIP">
+      <location unit="IN"> <x> 129.0 </x> <y> 285.0 </y> <z> 49.0 </z> </location>
+      <static_friction> 0.2 </static_friction>
+      <dynamic_friction> 0.2 </dynamic_friction>
+      <spring_coeff unit="LBS/FT"> 10000 </spring_coeff>
+      <damping_coeff unit="LBS/FT/SEC"> 2000 </damping_coeff>
+    </contact>
+  </ground_reactions>
+
+  <propulsion>
+    <engine file="Continental_O-200A">
+      <feed> 0 </feed>
+      <thruster file="prop_afcuas_fp2">
+        <location unit="IN"> <x> 4.0 </x> <y> 0.0 </y> <z> 0.0 </z> </location>
+        <orient unit="DEG"> <roll> 0 </roll> <pitch> 0 </pitch> <yaw> 0 </yaw> </orient>
+        <sense> 1 </sense>
+        <p_factor> 0.0 </p_factor>
+      </thruster>
+    </engine>
+    <!-- Fuel at the design CG so that burning it does not move the CG. -->
+    <tank type="FUEL">
+      <location unit="IN"> <x> 129.15 </x> <y> 0.0 </y> <z> 12.0 </z> </location>
+      <capacity unit="LBS"> 150.0 </capacity>
+      <contents unit="LBS"> 120.0 </contents>
+    </tank>
+  </propulsion>
+
+  <system file="afc_roll_channel"/>
+  <system file="rotational_gusts"/>
+
+  <system name="Mixture control">
+    <!-- JSBSim's piston model burns at equivalence ratio E = 1.3 mixture P_std / P_amb.
+         Best-power mixture is E = 1.15 (rich of stoichiometric), hence the gain 0.885 on
+         the ambient pressure ratio. -->
+    <channel name="Best-power mixture">
+      <fcs_function name="systems/mixture/best-power-norm">
+        <function>
+          <product>
+            <value> 0.885 </value>
+            <quotient>
+              <property> atmosphere/P-psf </property>
+              <value> 2116.22 </value>
+            </quotient>
+          </product>
+        </function>
+        <output> fcs/mixture-cmd-norm </output>
+      </fcs_function>
+    </channel>
+  </system>
+
+  <flight_control name="AFC UAS">
+    <!-- Conventional elevator and rudder, no aileron: roll is the AFC channel. -->
+    <channel name="Pitch">
+      <summer name="fcs/pitch-trim-sum">
+        <input> fcs/elevator-cmd-norm </input>
+        <input> fcs/pitch-trim-cmd-norm </input>
+        <clipto> <min> -1 </min> <max> 1 </max> </clipto>
+      </summer>
+      <aerosurface_scale name="fcs/elevator-control">
+        <input> fcs/pitch-trim-sum </input>
+        <range> <min> -0.349 </min> <max> 0.349 </max> </range>
+      </aerosurface_scale>
+      <actuator name="fcs/elevator-actuator">
+        <input> fcs/elevator-control </input>
+        <lag> 25.0 </lag>
+        <clipto> <min> -0.349 </min> <max> 0.349 </max> </clipto>
+        <output> fcs/elevator-pos-rad </output>
+      </actuator>
+    </channel>
+    <channel name="Yaw">
+      <summer name="fcs/rudder-command-sum">
+        <input> fcs/rudder-cmd-norm </input>
+        <input> fcs/yaw-trim-cmd-norm </input>
+        <clipto> <min> -1 </min> <max> 1 </max> </clipto>
+      </summer>
+      <aerosurface_scale name="fcs/rudder-control">
+        <input> fcs/rudder-command-sum </input>
+        <range> <min> -0.349 </min> <max> 0.349 </max> </range>
+      </aerosurface_scale>
+      <actuator name="fcs/rudder-actuator">
+        <input> fcs/rudder-control </input>
+        <lag> 25.0 </lag>
+        <clipto> <min> -0.349 </min> <max> 0.349 </max> </clipto>
+        <output> fcs/rudder-pos-rad </output>
+      </actuator>
+    </channel>
+  </flight_control>
+
+  <aerodynamics>
+    <axis name="LIFT">
+      <function name="aero/force/lift_alpha">
+        <description> Lift due to alpha, with stall </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <table>
+            <independentVar lookup="row"> aero/alpha-rad </independentVar>
+            <tableData>
+              -0.5000  -0.4500
+              -0.3000  -0.7000
+              -0.2200  -0.7000
+              -0.1500  -0.3407
+               0.0000   0.4367
+               0.1500   1.2141
+               0.1659   1.2764
+               0.1959   1.4000
+               0.2309   1.3000
+               0.2809   1.1500
+               0.4000   1.0000
+               0.6000   0.8500
+               0.9000   0.5000
+            </tableData>
+          </table>
+        </product>
+      </function>
+      <function name="aero/force/lift_elevator">
+        <description> Lift due to elevator </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> fcs/elevator-pos-rad </property>
+          <value> 0.3581 </value>
+        </product>
+      </function>
+      <function name="aero/force/lift_pitch_rate">
+        <description> Lift due to pitch rate relative to the air </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> aero/ci2vel </property>
+          <difference>
+            <property> velocities/q-aero-rad_sec </property>
+            <property> aero/gust/q-rad_sec </property>
+          </difference>
+          <value> 3.3336 </value>
+        </product>
+      </function>
+      <function name="aero/force/lift_alphadot">
+        <description> Lift due to alpha rate </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> aero/ci2vel </property>
+          <property> aero/alphadot-rad_sec </property>
+          <value> 1.2174 </value>
+        </product>
+      </function>
+      <function name="aero/force/lift_afc">
+        <description> Lift increment of both blown sections </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> fcs/afc/blown-area-ft2 </property>
+          <sum>
+            <property> fcs/afc/delta-cl-port </property>
+            <property> fcs/afc/delta-cl-starboard </property>
+          </sum>
+        </product>
+      </function>
+    </axis>
+
+    <axis name="DRAG">
+      <function name="aero/force/drag_basic">
+        <description> Parasite and induced drag </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <sum>
+            <value> 0.0220 </value>
+            <product>
+              <value> 0.0509 </value>
+              <property> aero/cl-squared </property>
+            </product>
+          </sum>
+        </product>
+      </function>
+      <function name="aero/force/drag_stall">
+        <description> Separated-flow drag beyond the stall </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <table>
+            <independentVar lookup="row"> aero/alpha-rad </independentVar>
+            <tableData>
+              -0.60   0.400
+              -0.22   0.030
+              -0.18   0.000
+               0.18   0.000
+               0.25   0.050
+               0.50   0.300
+               0.90   1.000
+            </tableData>
+          </table>
+        </product>
+      </function>
+      <function name="aero/force/drag_afc_jet">
+        <description> Streamwise thrust of the jets: half the jet momentum recovered </description>
+        <product>
+          <value> -0.5 </value>
+          <property> aero/qbar-psf </property>
+          <property> fcs/afc/sref-ft2 </property>
+          <sum>
+            <property> fcs/afc/cmu-port </property>
+            <property> fcs/afc/cmu-starboard </property>
+          </sum>
+        </product>
+      </function>
+    </axis>
+
+    <axis name="SIDE">
+      <function name="aero/force/side_beta">
+        <description> Side force due to sideslip </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> aero/beta-rad </property>
+          <value> -0.3216 </value>
+        </product>
+      </function>
+      <function name="aero/force/side_yaw_rate">
+        <description> Side force due to yaw rate relative to the air </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> aero/bi2vel </property>
+          <difference>
+            <property> velocities/r-aero-rad_sec </property>
+            <property> aero/gust/r-rad_sec </property>
+          </difference>
+          <value> 0.1536 </value>
+        </product>
+      </function>
+      <function name="aero/force/side_rudder">
+        <description> Side force due to rudder </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> fcs/rudder-pos-rad </property>
+          <value> 0.1375 </value>
+        </product>
+      </function>
+    </axis>
+
+    <axis name="ROLL">
+      <function name="aero/moment/roll_beta">
+        <description> Dihedral effect </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/beta-rad </property>
+          <value> -0.1589 </value>
+        </product>
+      </function>
+      <function name="aero/moment/roll_damping">
+        <description> Roll damping (strip theory) </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/bi2vel </property>
+          <difference>
+            <property> velocities/p-aero-rad_sec </property>
+            <property> aero/gust/p-rad_sec </property>
+          </difference>
+          <value> -0.7967 </value>
+        </product>
+      </function>
+      <function name="aero/moment/roll_yaw_rate">
+        <description> Roll due to yaw rate </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/bi2vel </property>
+          <difference>
+            <property> velocities/r-aero-rad_sec </property>
+            <property> aero/gust/r-rad_sec </property>
+          </difference>
+          <value> 0.1151 </value>
+        </product>
+      </function>
+      <function name="aero/moment/roll_rudder">
+        <description> Roll due to rudder </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> fcs/rudder-pos-rad </property>
+          <value> 0.0087 </value>
+        </product>
+      </function>
+      <function name="aero/moment/roll_afc">
+        <description> AFC rolling moment: port blowing rolls right </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> fcs/afc/blown-area-ft2 </property>
+          <property> fcs/afc/arm-ft </property>
+          <difference>
+            <property> fcs/afc/delta-cl-port </property>
+            <property> fcs/afc/delta-cl-starboard </property>
+          </difference>
+        </product>
+      </function>
+      <function name="aero/moment/roll_rigging">
+        <description> Rigging (a fixed trim tab) that balances the propeller torque at the
+          reference condition; see DERIVATION.md </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <value> 0.000472 </value>
+        </product>
+      </function>
+    </axis>
+
+    <axis name="PITCH">
+      <function name="aero/moment/pitch_alpha">
+        <description> Pitching moment due to alpha, Cm0 -0.0173 </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/cbarw-ft </property>
+          <table>
+            <independentVar lookup="row"> aero/alpha-rad </independentVar>
+            <tableData>
+              -0.4000   0.2235
+              -0.3000   0.2235
+               0.0000  -0.0178
+               0.3000  -0.2591
+               0.4000  -0.2591
+            </tableData>
+          </table>
+        </product>
+      </function>
+      <function name="aero/moment/pitch_elevator">
+        <description> Elevator power </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/cbarw-ft </property>
+          <property> fcs/elevator-pos-rad </property>
+          <value> -0.9423 </value>
+        </product>
+      </function>
+      <function name="aero/moment/pitch_damping">
+        <description> Pitch damping </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/cbarw-ft </property>
+          <property> aero/ci2vel </property>
+          <difference>
+            <property> velocities/q-aero-rad_sec </property>
+            <property> aero/gust/q-rad_sec </property>
+          </difference>
+          <value> -8.7726 </value>
+        </product>
+      </function>
+      <function name="aero/moment/pitch_alphadot">
+        <description> Pitching moment due to alpha rate </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/cbarw-ft </property>
+          <property> aero/ci2vel </property>
+          <property> aero/alphadot-rad_sec </property>
+          <value> -3.2037 </value>
+        </product>
+      </function>
+    </axis>
+
+    <axis name="YAW">
+      <function name="aero/moment/yaw_beta">
+        <description> Weathercock stability </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/beta-rad </property>
+          <value> 0.0682 </value>
+        </product>
+      </function>
+      <function name="aero/moment/yaw_roll_rate">
+        <description> Yaw due to roll rate </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/bi2vel </property>
+          <difference>
+            <property> velocities/p-aero-rad_sec </property>
+            <property> aero/gust/p-rad_sec </property>
+          </difference>
+          <value> -0.0575 </value>
+        </product>
+      </function>
+      <function name="aero/moment/yaw_damping">
+        <description> Yaw damping </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> aero/bi2vel </property>
+          <difference>
+            <property> velocities/r-aero-rad_sec </property>
+            <property> aero/gust/r-rad_sec </property>
+          </difference>
+          <value> -0.0540 </value>
+        </product>
+      </function>
+      <function name="aero/moment/yaw_rudder">
+        <description> Rudder power </description>
+        <product>
+          <property> aero/qbar-psf </property>
+          <property> metrics/Sw-sqft </property>
+          <property> metrics/bw-ft </property>
+          <property> fcs/rudder-pos-rad </property>
+          <value> -0.0434 </value>
+        </product>
+      </function>
+      <function name="aero/moment/yaw_afc">
+        <description> AFC yaw: induced drag of the lift increment (adverse, 2 K CL with
+          K = -0.15 times the AFC rolling moment) and the jets' differential thrust </description>
+        <sum>
+          <product>
+            <value> -0.30 </value>
+            <pow>
+              <property> aero/cl-squared </property>
+              <value> 0.5 </value>
+            </pow>
+            <property> aero/moment/roll_afc </property>
+          </product>
+          <product>
+            <value> 0.5 </value>
+            <property> aero/qbar-psf </property>
+            <property> fcs/afc/sref-ft2 </property>
+            <property> fcs/afc/arm-ft </property>
+            <difference>
+              <property> fcs/afc/cmu-port </property>
+              <property> fcs/afc/cmu-starboard </property>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </axis>
+  </aerodynamics>
+</fdm_config>
