@@ -1,0 +1,187 @@
+"""Registry of every JSBSim property this project reads or writes, bound once.
+
+JSBSim *creates* a property when a script or ``fdm[name] = value`` writes a name that does
+not exist, so a misspelt name silently does nothing. :func:`bind` therefore checks at
+start-up that every registered property exists in the loaded model (the aircraft XML must
+declare the inputs it reads) and fails loudly otherwise. It then keeps one property node
+per name: ``node.get_double_value()`` and ``node.set_double_value(v)`` are about 30 %
+cheaper than ``fdm[name]`` and never create anything.
+
+Names carry JSBSim's units (``-ft``, ``-fps``, ``-psf``, ``-R``, ``-rad``, ``-rad_sec``);
+the conversion to SI happens in :mod:`jsbsim_bridge.units` and in the code that reads them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from jsbsim_bridge.errors import AfcsimError
+
+
+@dataclass(frozen=True, kw_only=True)
+class Property:
+    """One JSBSim property used by the bridge.
+
+    Attributes
+    ----------
+    name
+        JSBSim property path.
+    unit
+        Unit of the value as JSBSim holds it.
+    meaning
+        What it is, in a few words.
+    write
+        True if the bridge writes it (every step or at set-up).
+    """
+
+    name: str
+    unit: str
+    meaning: str
+    write: bool = False
+
+
+_P = Property
+
+REGISTRY: dict[str, Property] = {
+    # --- state read every step ---------------------------------------------------------
+    "time": _P(name="simulation/sim-time-sec", unit="s", meaning="simulation time"),
+    "dt": _P(name="simulation/dt", unit="s", meaning="integration step"),
+    "lat": _P(name="position/lat-geod-rad", unit="rad", meaning="geodetic latitude"),
+    "lon": _P(name="position/long-gc-rad", unit="rad", meaning="longitude"),
+    "h_sl": _P(name="position/h-sl-ft", unit="ft", meaning="altitude above sea level"),
+    "h_agl": _P(name="position/h-agl-ft", unit="ft", meaning="height above ground"),
+    "v_north": _P(name="velocities/v-north-fps", unit="ft/s", meaning="ground velocity north"),
+    "v_east": _P(name="velocities/v-east-fps", unit="ft/s", meaning="ground velocity east"),
+    "v_down": _P(name="velocities/v-down-fps", unit="ft/s", meaning="ground velocity down"),
+    "u_aero": _P(name="velocities/u-aero-fps", unit="ft/s", meaning="body x air velocity"),
+    "v_aero": _P(name="velocities/v-aero-fps", unit="ft/s", meaning="body y air velocity"),
+    "w_aero": _P(name="velocities/w-aero-fps", unit="ft/s", meaning="body z air velocity"),
+    "vt": _P(name="velocities/vt-fps", unit="ft/s", meaning="true airspeed"),
+    "phi": _P(name="attitude/phi-rad", unit="rad", meaning="roll angle"),
+    "theta": _P(name="attitude/theta-rad", unit="rad", meaning="pitch angle"),
+    "psi": _P(name="attitude/psi-rad", unit="rad", meaning="true heading"),
+    "p": _P(name="velocities/p-rad_sec", unit="rad/s", meaning="body roll rate"),
+    "q": _P(name="velocities/q-rad_sec", unit="rad/s", meaning="body pitch rate"),
+    "r": _P(name="velocities/r-rad_sec", unit="rad/s", meaning="body yaw rate"),
+    "alpha": _P(name="aero/alpha-rad", unit="rad", meaning="angle of attack"),
+    "beta": _P(name="aero/beta-rad", unit="rad", meaning="sideslip angle"),
+    "qbar": _P(name="aero/qbar-psf", unit="psf", meaning="dynamic pressure"),
+    "p_amb": _P(name="atmosphere/P-psf", unit="psf", meaning="ambient static pressure"),
+    "t_amb": _P(name="atmosphere/T-R", unit="degR", meaning="ambient temperature"),
+    "rpm": _P(name="propulsion/engine/engine-rpm", unit="1/min", meaning="engine speed"),
+    "l_aero": _P(name="moments/l-aero-lbsft", unit="lbf ft", meaning="aero rolling moment"),
+    "m_aero": _P(name="moments/m-aero-lbsft", unit="lbf ft", meaning="aero pitching moment"),
+    "n_aero": _P(name="moments/n-aero-lbsft", unit="lbf ft", meaning="aero yawing moment"),
+    "weight": _P(name="inertia/weight-lbs", unit="lbf", meaning="aircraft weight"),
+    "span": _P(name="metrics/bw-ft", unit="ft", meaning="wing span"),
+    "wing_area": _P(name="metrics/Sw-sqft", unit="ft2", meaning="wing reference area"),
+    "chord": _P(name="metrics/cbarw-ft", unit="ft", meaning="mean aerodynamic chord"),
+    "afc_sref": _P(name="fcs/afc/sref-ft2", unit="ft2", meaning="Cmu reference area S_ref"),
+    "afc_blown_area": _P(
+        name="fcs/afc/blown-area-ft2", unit="ft2", meaning="planform area of one blown section"
+    ),
+    "afc_arm": _P(name="fcs/afc/arm-ft", unit="ft", meaning="AFC moment arm"),
+    "roll_cmd": _P(
+        name="fcs/afc/roll-cmd-norm",
+        unit="-",
+        meaning="pilot roll command as a fraction of max Cmu (scripts set it)",
+    ),
+    # --- inputs written every step --------------------------------------------------------
+    "cmu_port": _P(name="fcs/afc/cmu-port", unit="-", meaning="port jet Cmu", write=True),
+    "cmu_stbd": _P(name="fcs/afc/cmu-starboard", unit="-", meaning="starboard jet Cmu", write=True),
+    "elevator": _P(name="fcs/elevator-cmd-norm", unit="-", meaning="elevator command", write=True),
+    "rudder": _P(name="fcs/rudder-cmd-norm", unit="-", meaning="rudder command", write=True),
+    "throttle": _P(name="fcs/throttle-cmd-norm", unit="-", meaning="throttle command", write=True),
+    "pitch_trim": _P(name="fcs/pitch-trim-cmd-norm", unit="-", meaning="elevator trim", write=True),
+    "wind_north": _P(
+        name="atmosphere/wind-north-fps", unit="ft/s", meaning="wind north", write=True
+    ),
+    "wind_east": _P(name="atmosphere/wind-east-fps", unit="ft/s", meaning="wind east", write=True),
+    "wind_down": _P(name="atmosphere/wind-down-fps", unit="ft/s", meaning="wind down", write=True),
+    "gust_p": _P(
+        name="aero/gust/p-rad_sec", unit="rad/s", meaning="rotational gust, roll", write=True
+    ),
+    "gust_q": _P(
+        name="aero/gust/q-rad_sec", unit="rad/s", meaning="rotational gust, pitch", write=True
+    ),
+    "gust_r": _P(
+        name="aero/gust/r-rad_sec", unit="rad/s", meaning="rotational gust, yaw", write=True
+    ),
+    # --- set-up only ----------------------------------------------------------------------
+    "ic_h_sl": _P(name="ic/h-sl-ft", unit="ft", meaning="initial altitude", write=True),
+    "ic_vt": _P(name="ic/vt-kts", unit="kt", meaning="initial true airspeed", write=True),
+    "ic_gamma": _P(name="ic/gamma-deg", unit="deg", meaning="initial flight path", write=True),
+    "ic_psi": _P(name="ic/psi-true-deg", unit="deg", meaning="initial heading", write=True),
+    "ic_alpha": _P(name="ic/alpha-deg", unit="deg", meaning="initial alpha", write=True),
+    "ic_beta": _P(name="ic/beta-deg", unit="deg", meaning="initial sideslip", write=True),
+    "ic_phi": _P(name="ic/phi-deg", unit="deg", meaning="initial roll angle", write=True),
+    "ic_lat": _P(name="ic/lat-geod-deg", unit="deg", meaning="initial latitude", write=True),
+    "ic_lon": _P(name="ic/long-gc-deg", unit="deg", meaning="initial longitude", write=True),
+    "ic_terrain": _P(
+        name="ic/terrain-elevation-ft", unit="ft", meaning="terrain elevation", write=True
+    ),
+    "hold_down": _P(
+        name="forces/hold-down",
+        unit="-",
+        meaning="hold the vehicle fixed (zero accelerations)",
+        write=True,
+    ),
+    "set_running": _P(name="propulsion/set-running", unit="-", meaning="start engines", write=True),
+}
+"""Every JSBSim property the bridge uses, by a short Python name."""
+
+
+class Bound:
+    """Property nodes of one loaded model, looked up once by short name.
+
+    ``bound.get("qbar")`` and ``bound.set("cmu_port", v)`` go through the cached node;
+    hot loops take ``bound.node("qbar").get_double_value`` once and call it directly.
+    """
+
+    def __init__(self, nodes: dict[str, Any]) -> None:
+        self._nodes = nodes
+
+    def node(self, key: str) -> Any:
+        """The JSBSim property node of registry entry ``key``."""
+        return self._nodes[key]
+
+    def get(self, key: str) -> float:
+        """Current value of registry entry ``key`` (JSBSim units)."""
+        return float(self._nodes[key].get_double_value())
+
+    def set(self, key: str, value: float) -> None:
+        """Write ``value`` (JSBSim units) to registry entry ``key``; it must be writable."""
+        if not REGISTRY[key].write:
+            raise AfcsimError(f"property {REGISTRY[key].name} is read-only in the registry")
+        self._nodes[key].set_double_value(float(value))
+
+
+def bind(fdm: Any, keys: tuple[str, ...] | None = None) -> Bound:
+    """Check that the registered properties exist in ``fdm`` and bind their nodes.
+
+    Parameters
+    ----------
+    fdm
+        A ``jsbsim.FGFDMExec`` with the aircraft loaded.
+    keys
+        Registry entries to bind; all of them by default.
+
+    Raises
+    ------
+    AfcsimError
+        If any property is missing: the message lists every missing name, because JSBSim
+        would otherwise create it on the first write and ignore it.
+    """
+    pm = fdm.get_property_manager()
+    wanted = tuple(REGISTRY) if keys is None else keys
+    unknown = [k for k in wanted if k not in REGISTRY]
+    if unknown:
+        raise AfcsimError(f"not in the property registry: {', '.join(unknown)}")
+    missing = [REGISTRY[k].name for k in wanted if not pm.hasNode(REGISTRY[k].name)]
+    if missing:
+        raise AfcsimError(
+            f"aircraft {fdm.get_model_name()!r} lacks JSBSim properties the bridge uses "
+            f"(declare them in its XML): {', '.join(missing)}"
+        )
+    return Bound({k: pm.get_node(REGISTRY[k].name, False) for k in wanted})

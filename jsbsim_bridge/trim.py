@@ -1,0 +1,220 @@
+"""Level-flight trim at a given throttle with JSBSim's own trim, and measured derivatives.
+
+JSBSim's trim always uses the throttle to null the axial acceleration, so it cannot be
+asked for "level flight at 75 % throttle" directly. The airspeed is found instead by a
+one-dimensional root search (Brent's method) on JSBSim's longitudinal trim: at each
+candidate airspeed JSBSim trims alpha, elevator and throttle for level flight, and the
+search moves the airspeed until the throttle JSBSim needs equals the requested one.
+
+Roll: the airframe has no aileron, so JSBSim's full trim (which trims pdot with the
+aileron) has nothing to adjust and fails. The XML instead carries a fixed roll rigging (a
+trim tab) that balances the propeller torque at the reference condition, and the trim is
+longitudinal; the lateral residuals (pdot, rdot, vdot) are reported so a user sees how well
+the rigging balances the chosen condition.
+
+Static derivatives are *measured* on the trimmed model: the aerodynamic moments JSBSim
+computes are read with alpha (or beta) perturbed by +/-0.5 deg about the trim point at
+constant airspeed, controls and rates, and differenced centrally.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import jsbsim
+from scipy.optimize import brentq
+
+from jsbsim_bridge.errors import AfcsimError
+from jsbsim_bridge.loader import native_output
+from jsbsim_bridge.properties import Bound
+
+TRIM_SPEED_RANGE_KTS = (40.0, 140.0)
+"""Airspeeds searched for a level-flight trim [kt] (stall is near 40 kt, Vmax near 96)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrimPoint:
+    """A trimmed level-flight condition (JSBSim's units where the name says so)."""
+
+    altitude_ft: float
+    throttle: float
+    airspeed_kts: float
+    alpha_deg: float
+    pitch_deg: float
+    elevator_cmd_norm: float
+    qbar_psf: float
+    engine_rpm: float
+    pdot_rad_s2: float
+    rdot_rad_s2: float
+    vdot_ft_s2: float
+    heading_deg: float
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain dictionary for JSON output."""
+        return asdict(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StaticDerivatives:
+    """Static stability derivatives measured on the trimmed JSBSim model [1/rad]."""
+
+    Cm_alpha: float
+    Cn_beta: float
+    Cl_beta: float
+
+
+def _set_ic(
+    fdm: jsbsim.FGFDMExec,
+    b: Bound,
+    *,
+    altitude_ft: float,
+    airspeed_kts: float,
+    heading_deg: float,
+    lat_deg: float,
+    lon_deg: float,
+) -> None:
+    b.set("ic_terrain", 0.0)
+    b.set("ic_lat", lat_deg)
+    b.set("ic_lon", lon_deg)
+    b.set("ic_h_sl", altitude_ft)
+    b.set("ic_vt", airspeed_kts)
+    b.set("ic_gamma", 0.0)
+    b.set("ic_psi", heading_deg)
+    b.set("ic_beta", 0.0)
+    b.set("ic_phi", 0.0)
+
+
+def _jsbsim_trim(fdm: jsbsim.FGFDMExec, b: Bound, verbose: bool) -> str | None:
+    """Run JSBSim's longitudinal trim; None on success, JSBSim's reason on failure."""
+    fdm.run_ic()
+    b.set("set_running", -1)
+    with native_output(verbose) as out:
+        try:
+            # Through the executive, not a property node: a node write would let the C++
+            # TrimFailureException escape untranslated and abort the process.
+            fdm.do_trim(0)  # 0 = tLongitudinal
+        except jsbsim.BaseError as exc:
+            return out.last_lines(2) or str(exc)
+    return None
+
+
+def trim_level(
+    fdm: jsbsim.FGFDMExec,
+    b: Bound,
+    *,
+    altitude_ft: float = 3000.0,
+    throttle: float = 0.75,
+    heading_deg: float = 0.0,
+    lat_deg: float = 0.0,
+    lon_deg: float = 0.0,
+    verbose: bool = False,
+) -> TrimPoint:
+    """Trim ``fdm`` in level flight at ``altitude_ft`` with the throttle at ``throttle``.
+
+    On return the model sits at the trimmed state (run_ic done, engine running).
+
+    Raises
+    ------
+    AfcsimError
+        Out-of-range input, or no airspeed in :data:`TRIM_SPEED_RANGE_KTS` at which
+        JSBSim trims with that throttle (JSBSim's last reason in the message).
+    """
+    if not (math.isfinite(throttle) and 0.0 < throttle <= 1.0):
+        raise AfcsimError(f"throttle must be in (0, 1], got {throttle}")
+    if not (math.isfinite(altitude_ft) and 500.0 <= altitude_ft <= 15000.0):
+        raise AfcsimError(f"altitude must be within 500..15000 ft MSL, got {altitude_ft}")
+    reasons: list[str] = []
+
+    def throttle_error(v_kts: float) -> float:
+        _set_ic(
+            fdm,
+            b,
+            altitude_ft=altitude_ft,
+            airspeed_kts=v_kts,
+            heading_deg=heading_deg,
+            lat_deg=lat_deg,
+            lon_deg=lon_deg,
+        )
+        reason = _jsbsim_trim(fdm, b, verbose)
+        if reason is not None:
+            reasons.append(f"at {v_kts:.1f} kt: {reason}")
+            # Below the speed range JSBSim can trim, more throttle would be needed.
+            return 1.0
+        return b.get("throttle") - throttle
+
+    lo, hi = TRIM_SPEED_RANGE_KTS
+    grid = [lo + i * (hi - lo) / 20 for i in range(21)]
+    errors = [throttle_error(v) for v in grid]
+    bracket = None
+    # The level-flight throttle falls then rises with speed (the power curve): take the
+    # fast side, the stable branch of the power curve.
+    for i in range(len(grid) - 1, 0, -1):
+        if errors[i - 1] < 0.0 <= errors[i] or errors[i - 1] <= 0.0 < errors[i]:
+            bracket = (grid[i - 1], grid[i])
+            break
+    if bracket is None:
+        last = reasons[-1] if reasons else "throttle never matched"
+        raise AfcsimError(
+            f"no level-flight trim at {altitude_ft:.0f} ft with throttle {throttle:.2f} "
+            f"between {lo:.0f} and {hi:.0f} kt (JSBSim: {last})"
+        )
+    v_trim = brentq(throttle_error, *bracket, xtol=1e-4)
+    final_error = throttle_error(v_trim)
+    if abs(final_error) > 1e-3:
+        raise AfcsimError(f"trim did not converge: throttle off by {final_error:.4f}")
+    fdm_state = {key: b.get(key) for key in ("alpha", "theta", "qbar", "rpm", "h_sl", "vt", "psi")}
+    return TrimPoint(
+        altitude_ft=fdm_state["h_sl"],
+        throttle=b.get("throttle"),
+        airspeed_kts=v_trim,
+        alpha_deg=math.degrees(fdm_state["alpha"]),
+        pitch_deg=math.degrees(fdm_state["theta"]),
+        elevator_cmd_norm=b.get("pitch_trim"),
+        qbar_psf=fdm_state["qbar"],
+        engine_rpm=fdm_state["rpm"],
+        pdot_rad_s2=float(fdm["accelerations/pdot-rad_sec2"]),
+        rdot_rad_s2=float(fdm["accelerations/rdot-rad_sec2"]),
+        vdot_ft_s2=float(fdm["accelerations/vdot-ft_sec2"]),
+        heading_deg=math.degrees(fdm_state["psi"]) % 360.0,
+    )
+
+
+def measure_static_derivatives(
+    fdm: jsbsim.FGFDMExec, b: Bound, trim: TrimPoint, *, step_deg: float = 0.5
+) -> StaticDerivatives:
+    """Cm_alpha, Cn_beta and Cl_beta by central differences on the trimmed model.
+
+    Each perturbed state is evaluated by ``run_ic`` (JSBSim computes forces and moments
+    without integrating) with JSBSim's hold-down on, which zeroes the accelerations: JSBSim
+    derives the alpha rate from them, and a static derivative is taken at zero alpha rate
+    (otherwise the alpha-rate damping of the perturbed state would leak in). The trimmed
+    initial condition is restored afterwards.
+    """
+    q = trim.qbar_psf
+    s, span, chord = b.get("wing_area"), b.get("span"), b.get("chord")
+
+    a0 = trim.alpha_deg
+
+    def moments(alpha_deg: float, beta_deg: float) -> tuple[float, float, float]:
+        b.set("ic_alpha", alpha_deg)
+        b.set("ic_beta", beta_deg)
+        fdm.run_ic()
+        return b.get("l_aero"), b.get("m_aero"), b.get("n_aero")
+
+    h = step_deg
+    b.set("hold_down", 1.0)
+    try:
+        _, m_plus, _ = moments(a0 + h, 0.0)
+        _, m_minus, _ = moments(a0 - h, 0.0)
+        l_plus, _, n_plus = moments(a0, h)
+        l_minus, _, n_minus = moments(a0, -h)
+    finally:
+        b.set("hold_down", 0.0)
+        moments(a0, 0.0)
+    dx = math.radians(2.0 * h)
+    return StaticDerivatives(
+        Cm_alpha=(m_plus - m_minus) / dx / (q * s * chord),
+        Cn_beta=(n_plus - n_minus) / dx / (q * s * span),
+        Cl_beta=(l_plus - l_minus) / dx / (q * s * span),
+    )
