@@ -1,0 +1,160 @@
+"""The airframe in JSBSim: loads plainly, trims, is statically stable, flies hands-off."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import aircraft
+from aircraft.design import Geometry, derive_aero
+
+PLAIN_JSBSIM = """
+import sys, jsbsim
+fdm = jsbsim.FGFDMExec(sys.argv[1])
+fdm.set_debug_level(0)
+assert fdm.load_model("afcuas"), "load_model returned False"
+fdm["ic/h-sl-ft"] = 3000.0
+fdm["ic/vt-kts"] = 66.0
+fdm.run_ic()
+fdm["propulsion/set-running"] = -1
+for _ in range(120):
+    assert fdm.run()
+print(fdm.get_model_name(), fdm["fcs/afc/cmu-port"], fdm["metrics/bw-ft"])
+"""
+
+
+def test_loads_in_plain_jsbsim_with_nothing_from_this_project():
+    # A separate interpreter that imports only jsbsim, handed the root directory path.
+    result = subprocess.run(
+        [sys.executable, "-c", PLAIN_JSBSIM, str(aircraft.ROOT)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    name, cmu, span = result.stdout.split()[-3:]
+    assert name == "afcuas"
+    assert float(cmu) == 0.0
+    assert float(span) == 47.5
+
+
+def test_trim_converges_at_the_requested_throttle(trimmed_reference):
+    t = trimmed_reference.trim
+    assert t.throttle == pytest.approx(0.75, abs=1e-3)
+    assert t.altitude_ft == pytest.approx(3000.0, abs=1.0)
+    assert 55.0 < t.airspeed_kts < 80.0
+    # Lateral balance of the rigging: no roll or yaw acceleration at the trim.
+    assert abs(t.pdot_rad_s2) < 1e-3
+    assert abs(t.rdot_rad_s2) < 1e-4
+
+
+def test_trim_balances_weight_with_the_derived_lift_curve(trimmed_reference):
+    """Independent check: CL = W/(q S) at the trim, against the derivation's lift model."""
+    s = trimmed_reference
+    a = derive_aero()
+    q = s.trim.qbar_psf
+    cl_required = s.bound.get("weight") / (q * Geometry().wing_area_ft2)
+    alpha = math.radians(s.trim.alpha_deg)
+    elevator = float(s.fdm["fcs/elevator-pos-rad"])
+    thrust_lift = float(s.fdm["forces/fbx-prop-lbs"]) * math.sin(alpha) / (q * 270.75)
+    cl_model = a.CL0 + a.CL_alpha * alpha + a.CL_de * elevator
+    assert cl_model + thrust_lift == pytest.approx(cl_required, rel=0.01)
+
+
+def test_static_stability_signs_and_values(trimmed_reference):
+    from jsbsim_bridge.trim import measure_static_derivatives
+
+    d = measure_static_derivatives(
+        trimmed_reference.fdm, trimmed_reference.bound, trimmed_reference.trim
+    )
+    assert d.Cm_alpha < 0.0
+    assert d.Cn_beta > 0.0
+    assert d.Cl_beta < 0.0
+    a = derive_aero()
+    # JSBSim's measured derivatives reproduce the derivation within a few per cent (the
+    # small differences are the CG height and the perturbation's effect on drag).
+    assert d.Cm_alpha == pytest.approx(a.Cm_alpha, rel=0.03)
+    assert d.Cn_beta == pytest.approx(a.Cn_beta, rel=0.03)
+    assert d.Cl_beta == pytest.approx(a.Cl_beta, rel=0.03)
+
+
+def test_hands_off_level_flight_holds_for_two_minutes(tmp_path):
+    from jsbsim_bridge.flight import fly_level
+    from jsbsim_bridge.recorder import read_history_csv
+
+    summary = fly_level(tmp_path, duration_s=120.0)
+    assert summary["status"] == "completed"
+    assert summary["max_altitude_deviation_ft"] < 200.0
+    assert summary["max_abs_bank_deg"] < 10.0
+    hist = read_history_csv(tmp_path / "history.csv")
+    assert hist["time_s"][-1] == pytest.approx(120.0, abs=0.01)
+    # Heading north at 66 kt: about 4 km north in two minutes, and still on course.
+    assert hist["north_m"][-1] == pytest.approx(34.0 * 120.0, rel=0.03)
+    assert abs(hist["east_m"][-1]) < 50.0
+
+
+def _lift_increment_table() -> tuple[np.ndarray, np.ndarray]:
+    path = aircraft.ROOT / "systems" / "afc_roll_channel.xml"
+    fn = next(
+        f
+        for f in ET.parse(path).getroot().iter("fcs_function")
+        if f.get("name") == "fcs/afc/delta-cl-port"
+    )
+    rows = np.array(
+        [
+            [float(v) for v in line.split()]
+            for line in fn.find(".//tableData").text.strip().splitlines()
+        ]
+    )
+    return rows[:, 0], rows[:, 1]
+
+
+@pytest.mark.parametrize("cmu", [0.005, 0.02, 0.05])
+def test_afc_rolling_moment_matches_the_rederived_value(fresh_trim, cmu):
+    """Port blowing: JSBSim's rolling moment against qbar S_blown arm dCl(Cmu S_ref/S_blown)."""
+    s = fresh_trim
+    b = s.bound
+    s.fdm.run_ic()
+    l_off = b.get("l_aero")
+    b.set("cmu_port", cmu)
+    s.fdm.run_ic()
+    l_on = b.get("l_aero")
+    cmu_table, dcl_table = _lift_increment_table()
+    sref, blown, arm = b.get("afc_sref"), b.get("afc_blown_area"), b.get("afc_arm")
+    expected = b.get("qbar") * blown * arm * np.interp(cmu * sref / blown, cmu_table, dcl_table)
+    assert l_on - l_off == pytest.approx(expected, rel=1e-6)
+    assert expected > 0.0
+
+    # And the aircraft responds: one step later it rolls right (positive p).
+    for _ in range(12):
+        s.fdm.run()
+    assert b.get("p") > 0.0
+
+
+def test_starboard_blowing_rolls_left(fresh_trim):
+    s = fresh_trim
+    s.bound.set("cmu_stbd", 0.03)
+    for _ in range(24):
+        s.fdm.run()
+    assert s.bound.get("p") < 0.0
+
+
+def test_rotational_gust_input_acts_on_the_damping(fresh_trim):
+    """A roll-rate gust is felt as the opposite body rate in the damping term."""
+    s = fresh_trim
+    s.fdm.run_ic()
+    l0 = s.bound.get("l_aero")
+    s.bound.set("gust_p", 0.1)
+    s.fdm.run_ic()
+    l1 = s.bound.get("l_aero")
+    a = derive_aero()
+    b_ft = 47.5
+    p_hat = b_ft / (2 * s.bound.get("vt")) * (-0.1)
+    expected = s.bound.get("qbar") * 270.75 * b_ft * a.Cl_p * p_hat
+    assert l1 - l0 == pytest.approx(expected, rel=0.01)
