@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 WGS84_A_M = 6378137.0
 """WGS-84 semi-major axis [m]."""
@@ -42,13 +43,13 @@ class LocalFrame:
         if not (math.isfinite(self.lon0_deg) and -180.0 <= self.lon0_deg <= 180.0):
             raise ValueError(f"lon0_deg must be within [-180, 180], got {self.lon0_deg}")
 
-    @property
+    @cached_property
     def meridional_radius_m(self) -> float:
         """M(lat0): metres of northing per radian of latitude [m]."""
         s = math.sin(math.radians(self.lat0_deg))
         return WGS84_A_M * (1.0 - _E2) / (1.0 - _E2 * s * s) ** 1.5
 
-    @property
+    @cached_property
     def east_radius_m(self) -> float:
         """N(lat0) cos(lat0): metres of easting per radian of longitude [m]."""
         lat = math.radians(self.lat0_deg)

@@ -1,0 +1,212 @@
+"""Autopilot for the AFC airframe: bank, altitude and airspeed hold, L1 waypoint guidance.
+
+Loops (all per-step, JSBSim's dt):
+
+- **bank hold through the AFC roll channel**: the directional Cmu command is
+  ``K_phi (phi_cmd - phi) - K_p p``, limited to what the pneumatics can deliver
+  (``cmu_limit``, 95 % of the calibrated maximum by default). The roll response to Cmu is
+  a rate (roll-mode time constant about 0.06 s), so a proportional bank loop with rate
+  damping suffices;
+- **altitude hold with the elevator**: altitude error to a pitch-attitude command (PI,
+  limited to +/-10 deg), then pitch attitude and rate to the elevator (PD about the trim);
+  the bank's extra lift need is fed forward as ``theta += (CL/CL_alpha)(1/cos(phi) - 1)``;
+- **airspeed hold with the throttle**: PI on true airspeed about the trim throttle, with
+  integrator clamping against windup;
+- **turn coordination with the rudder**: sideslip to zero (``-K_beta beta``) plus yaw
+  damping;
+- **lateral guidance**: the nonlinear L1 law of Park, Deyst and How (AIAA GNC 2004):
+  ``a_cmd = 2 V^2 / L1 sin(eta)`` with eta the angle from the ground velocity to the
+  line towards the reference point L1 ahead on the current leg, and the bank command
+  ``atan(a_cmd / g)`` limited to +/-``bank_limit``.
+
+Gains were tuned on this airframe at the reference condition (66 kt, 3000 ft) by flying
+the 2 km square of the tests and the bank-step responses; they are documented below.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from jsbsim_bridge.lockstep import I_BETA, I_H, I_LAT, I_LON, I_P, I_PHI, I_Q, I_R, I_THETA
+from jsbsim_bridge.lockstep import I_VE, I_VN, I_VT
+from jsbsim_bridge.units import FT_TO_M
+from systems.frames import LocalFrame
+
+G0 = 9.80665
+
+
+@dataclass(frozen=True, kw_only=True)
+class Gains:
+    """Autopilot gains (SI; angles in rad, Cmu dimensionless).
+
+    The bank loop gives a Cmu of 0.05 (the maximum) for a 5 deg bank error; the pitch loop
+    uses about a third of the elevator range for a 10 deg pitch error; the L1 distance is
+    about ``zeta T V / pi`` for a 28 s guidance period with zeta = 0.75 at 34 m/s.
+    """
+
+    k_phi: float = 0.55  # Cmu per rad of bank error
+    k_p: float = 0.25  # Cmu per rad/s of roll rate
+    k_h: float = 0.006  # rad of pitch per m of altitude error
+    ki_h: float = 0.0004  # rad of pitch per m s
+    theta_limit: float = math.radians(10.0)
+    turn_pitch: float = 0.09  # rad: CL_trim / CL_alpha, the extra alpha per unit load factor
+    k_theta: float = 2.0  # elevator norm per rad of pitch error
+    k_q: float = 0.8  # elevator norm per rad/s of pitch rate
+    k_v: float = 0.05  # throttle per m/s of airspeed error
+    ki_v: float = 0.01  # throttle per m
+    k_beta: float = 2.0  # rudder norm per rad of sideslip
+    k_r: float = 0.5  # rudder norm per rad/s of yaw rate (washout-free yaw damper)
+    l1_m: float = 500.0
+    bank_limit: float = math.radians(25.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Waypoint:
+    """A waypoint in the local frame: north and east [m], altitude above MSL [m]."""
+
+    north_m: float
+    east_m: float
+    alt_m: float
+
+
+@dataclass(kw_only=True)
+class Autopilot:
+    """Holds bank, altitude and airspeed; follows waypoints when it has any.
+
+    Parameters
+    ----------
+    frame
+        Local frame for positions.
+    trim_elevator, trim_throttle, trim_theta
+        Trim values the loops act about (elevator and throttle normalised, pitch [rad]).
+    airspeed_mps, altitude_m
+        Held airspeed (true) and altitude.
+    cmu_limit
+        Largest directional Cmu the bank loop may command.
+    """
+
+    frame: LocalFrame
+    trim_elevator: float
+    trim_throttle: float
+    trim_theta: float
+    airspeed_mps: float
+    altitude_m: float
+    cmu_limit: float = 0.0475
+    gains: Gains = field(default_factory=Gains)
+    bank_cmd: float = 0.0
+    waypoints: list[Waypoint] = field(default_factory=list)
+    current: int = 0
+    loop_mission: bool = False
+    reached: list[tuple[float, int]] = field(default_factory=list)
+    acceptance_m: float = 250.0
+    guidance_period_s: float = 0.05
+    _int_h: float = 0.0
+    _int_v: float = 0.0
+    _t_prev: float | None = None
+    _leg_start: tuple[float, float] | None = None
+    _next_guidance_t: float = -1.0
+    _alt_cmd: float | None = None
+    cross_track_m: float = 0.0
+
+    def set_waypoints(self, waypoints: Sequence[Waypoint], *, start_index: int = 0) -> None:
+        """Replace the mission; the new leg starts from the aircraft's position."""
+        self.waypoints = list(waypoints)
+        self.current = min(start_index, max(len(self.waypoints) - 1, 0))
+        self._leg_start = None
+        self._next_guidance_t = -1.0
+
+    def commands(self, t: float, x: Sequence[float]) -> tuple[float, float, float, float]:
+        """Directional Cmu, elevator, rudder and throttle for state ``x`` at ``t``."""
+        g = self.gains
+        dt = 0.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        if self.waypoints and t >= self._next_guidance_t:
+            # Outer loop at its own, lower rate (20 Hz): the path changes slowly.
+            self._next_guidance_t = t + self.guidance_period_s
+            north, east = self.frame.to_north_east(x[I_LAT], x[I_LON])
+            self.bank_cmd, self._alt_cmd = self._guidance(t, x, north, east)
+        alt_cmd = self.altitude_m if self._alt_cmd is None else self._alt_cmd
+        phi = x[I_PHI]
+
+        # Roll: bank error to Cmu, damped by roll rate, limited to what the AFC delivers.
+        cmu = g.k_phi * (self.bank_cmd - phi) - g.k_p * x[I_P]
+        lim = self.cmu_limit
+        cmu = lim if cmu > lim else (-lim if cmu < -lim else cmu)
+
+        # Pitch: altitude PI to a pitch command, pitch PD to the elevator.
+        h_err = alt_cmd - x[I_H] * FT_TO_M
+        theta_cmd = self.trim_theta + g.k_h * h_err + self._int_h
+        theta_cmd += g.turn_pitch * (1.0 / max(math.cos(phi), 0.5) - 1.0)
+        if -g.theta_limit < theta_cmd - self.trim_theta < g.theta_limit:
+            self._int_h += g.ki_h * h_err * dt
+        theta_cmd = min(
+            max(theta_cmd, self.trim_theta - g.theta_limit), self.trim_theta + g.theta_limit
+        )
+        elevator = self.trim_elevator - g.k_theta * (theta_cmd - x[I_THETA]) + g.k_q * x[I_Q]
+        elevator = min(max(elevator, -1.0), 1.0)
+
+        # Airspeed: PI on true airspeed about the trim throttle.
+        v_err = self.airspeed_mps - x[I_VT] * FT_TO_M
+        throttle = self.trim_throttle + g.k_v * v_err + self._int_v
+        if 0.0 < throttle < 1.0:
+            self._int_v += g.ki_v * v_err * dt
+        throttle = min(max(throttle, 0.0), 1.0)
+
+        # Rudder: coordinate (zero sideslip) and damp yaw about the turn's yaw rate.
+        r_turn = G0 * math.tan(phi) / max(x[I_VT] * FT_TO_M, 10.0)
+        rudder = -g.k_beta * x[I_BETA] + g.k_r * (x[I_R] - r_turn)
+        rudder = min(max(rudder, -1.0), 1.0)
+        return cmu, elevator, rudder, throttle
+
+    def _guidance(
+        self, t: float, x: Sequence[float], north: float, east: float
+    ) -> tuple[float, float]:
+        """L1 lateral guidance along the current leg; returns bank and altitude commands."""
+        wp = self.waypoints[self.current]
+        if self._leg_start is None:
+            self._leg_start = (north, east)
+        sn, se = self._leg_start
+        dn, de = wp.north_m - sn, wp.east_m - se
+        leg = math.hypot(dn, de)
+        to_go_n, to_go_e = wp.north_m - north, wp.east_m - east
+        # Reached: inside the acceptance circle, or past the line through the waypoint
+        # perpendicular to the leg.
+        passed = leg > 1.0 and (to_go_n * dn + to_go_e * de) < 0.0
+        if math.hypot(to_go_n, to_go_e) < self.acceptance_m or passed:
+            self.reached.append((t, self.current))
+            nxt = self.current + 1
+            if nxt >= len(self.waypoints):
+                nxt = 0 if self.loop_mission else self.current
+            if nxt != self.current:
+                self._leg_start = (wp.north_m, wp.east_m)
+                self.current = nxt
+                return self._guidance(t, x, north, east)
+            self.waypoints = []  # mission complete: wings level at the last altitude
+            self.altitude_m = wp.alt_m
+            return 0.0, wp.alt_m
+        if leg > 1.0:
+            un, ue = dn / leg, de / leg
+        else:
+            un, ue = (
+                to_go_n / max(math.hypot(to_go_n, to_go_e), 1e-6),
+                to_go_e / max(math.hypot(to_go_n, to_go_e), 1e-6),
+            )
+        rel_n, rel_e = north - sn, east - se
+        along = rel_n * un + rel_e * ue
+        cross = -rel_n * ue + rel_e * un  # positive: right of the leg
+        self.cross_track_m = cross
+        l1 = self.gains.l1_m
+        ahead = along + math.sqrt(max(l1 * l1 - cross * cross, 0.0)) if abs(cross) < l1 else along
+        ref_n, ref_e = sn + ahead * un, se + ahead * ue
+        vn, ve = x[I_VN] * FT_TO_M, x[I_VE] * FT_TO_M
+        speed = max(math.hypot(vn, ve), 1.0)
+        bearing_ref = math.atan2(ref_e - east, ref_n - north)
+        course = math.atan2(ve, vn)
+        eta = (bearing_ref - course + math.pi) % (2.0 * math.pi) - math.pi
+        eta = max(min(eta, math.pi / 2), -math.pi / 2)
+        a_cmd = 2.0 * speed * speed / l1 * math.sin(eta)
+        bank = math.atan(a_cmd / G0)
+        lim = self.gains.bank_limit
+        return max(min(bank, lim), -lim), wp.alt_m
