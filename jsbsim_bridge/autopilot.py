@@ -29,8 +29,20 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from jsbsim_bridge.lockstep import I_BETA, I_H, I_LAT, I_LON, I_P, I_PHI, I_Q, I_R, I_THETA
-from jsbsim_bridge.lockstep import I_VE, I_VN, I_VT
+from jsbsim_bridge.lockstep import (
+    I_BETA,
+    I_H,
+    I_LAT,
+    I_LON,
+    I_P,
+    I_PHI,
+    I_Q,
+    I_R,
+    I_THETA,
+    I_VE,
+    I_VN,
+    I_VT,
+)
 from jsbsim_bridge.units import FT_TO_M
 from systems.frames import LocalFrame
 

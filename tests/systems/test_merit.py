@@ -108,7 +108,7 @@ def test_bad_histories_are_refused():
 
 def test_centerline_drift_of_a_straight_track_is_zero():
     t = np.arange(0.0, 100.0, 0.1)
-    d, (n0, e0, bearing) = merit.centerline_drift(t, 30.0 * t, 10.0 * t, 10.0)
+    d, (_, _, bearing) = merit.centerline_drift(t, 30.0 * t, 10.0 * t, 10.0)
     assert d == pytest.approx(0.0, abs=1e-6)
     assert math.tan(bearing) == pytest.approx(10.0 / 30.0, rel=1e-9)
 
