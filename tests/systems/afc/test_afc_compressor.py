@@ -1,0 +1,221 @@
+"""Compressor, tank charge and head temperature against independent references.
+
+References: the spec's efficiency fit and polytropic relation; the Oasis XD4000 rating
+(8 CFM free air at 90 psig), converted at the ISO 1217 standard inlet state (1 bar, 20 degC,
+dry air); an independent ``solve_ivp`` integration of the isothermal tank equation; the
+analytic solution of the first-order RC network.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize_scalar
+
+from systems.afc import AfcParams, AfcStepper, charge_report
+from systems.afc.model import compressor_flow
+from systems.afc.physics import (
+    compressor_efficiency,
+    discharge_temperature,
+    head_steady_state,
+    head_temperature_rate,
+)
+
+R = 287.05
+PSI = 6894.757293168361
+FT3 = 0.028316846592
+CFM = FT3 / 60.0
+ISO_P, ISO_T = 100_000.0, 293.15
+PARAMS = AfcParams()
+COMP = PARAMS.compressor
+
+
+def eta_fit(pr: float) -> float:
+    return -0.0093 * pr**2 + 0.1462 * pr + 0.073
+
+
+def test_eta_peak_location_and_value() -> None:
+    analytic_pr = -0.1462 / (2.0 * -0.0093)
+    assert analytic_pr == pytest.approx(7.86, abs=0.005)
+    assert COMP.eta_peak_pressure_ratio == pytest.approx(analytic_pr, rel=1e-12)
+    res = minimize_scalar(
+        lambda pr: -compressor_efficiency(pr, COMP.eta_coeffs),
+        bounds=(1, 16),
+        method="bounded",
+        options={"xatol": 1e-8},
+    )
+    assert res.x == pytest.approx(analytic_pr, abs=1e-5)
+    assert -res.fun == pytest.approx(0.073 + 0.1462**2 / (4 * 0.0093), rel=1e-9)
+    assert -res.fun == pytest.approx(0.6476, abs=1e-4)
+
+
+def test_mass_flow_at_90_psig_against_8_cfm_free_air_rating() -> None:
+    rated = 8.0 * CFM * ISO_P / (R * ISO_T)  # free air at ISO 1217 standard inlet state
+    assert rated == pytest.approx(4.487e-3, rel=1e-3)
+    model = compressor_flow(PARAMS, ISO_P + 90.0 * PSI, ISO_P, ISO_T)
+    assert model == pytest.approx(rated, rel=0.15)
+
+
+def test_polytropic_form_is_the_physical_one() -> None:
+    # mdot = eta W (n-1) / (n R T1 [PR^((n-1)/n) - 1]) at a pressure ratio above the cap.
+    p1, t1 = 101_325.0, 288.15
+    p2 = p1 + 120.0 * PSI
+    n = COMP.polytropic_index
+    pr = p2 / p1
+    expected = eta_fit(pr) * 1640.0 * (n - 1) / (n * R * t1 * (pr ** ((n - 1) / n) - 1))
+    assert compressor_flow(PARAMS, p2, p1, t1) == pytest.approx(expected, rel=1e-12)
+
+
+def test_displacement_cap_at_low_pressure_ratio() -> None:
+    cap = compressor_flow(PARAMS, ISO_P, ISO_P, ISO_T)
+    assert 6.0e-3 <= cap <= 7.0e-3
+    assert cap == pytest.approx(11.0 * CFM * ISO_P / (R * ISO_T), rel=1e-12)
+    for psig in np.linspace(0.0, 40.0, 41):
+        assert compressor_flow(PARAMS, ISO_P + psig * PSI, ISO_P, ISO_T) <= cap * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("p1", [101_325.0, 90_812.0, 70_000.0])
+def test_flow_never_negative_and_zero_at_relief(p1: float) -> None:
+    for psig in np.linspace(-5.0, 260.0, 531):
+        mdot = compressor_flow(PARAMS, p1 + psig * PSI, p1, 288.0)
+        assert math.isfinite(mdot)
+        assert mdot >= 0.0
+        if psig >= 200.0:
+            assert mdot == 0.0
+
+
+def test_discharge_temperature_polytropic() -> None:
+    n = COMP.polytropic_index
+    assert discharge_temperature(8 * 101_325.0, 101_325.0, 288.15, n) == pytest.approx(
+        288.15 * 8 ** ((n - 1) / n), rel=1e-12
+    )
+    assert discharge_temperature(90_000.0, 101_325.0, 288.15, n) == 288.15
+
+
+def independent_charge_time(
+    v_m3: float, from_psig: float, to_psig: float, p1: float, t1: float
+) -> float:
+    n = COMP.polytropic_index
+    q_disp = COMP.displacement_m3_s
+
+    def mdot(p2: float) -> float:
+        pr = p2 / p1
+        cap = p1 / (R * t1) * q_disp
+        if pr <= 1.0:
+            return cap
+        eta = max(eta_fit(pr), 0.0)
+        return min(eta * 1640.0 * (n - 1) / (n * R * t1 * (pr ** ((n - 1) / n) - 1)), cap)
+
+    target = p1 + to_psig * PSI
+
+    def hit(_t: float, y: np.ndarray) -> float:
+        return y[0] - target
+
+    hit.terminal = True  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        lambda _t, y: [mdot(y[0]) * R * t1 / v_m3],
+        (0.0, 1e5),
+        [p1 + from_psig * PSI],
+        events=hit,
+        rtol=1e-10,
+        atol=1e-6,
+        method="DOP853",
+    )
+    return float(sol.t_events[0][0])
+
+
+@pytest.mark.parametrize(
+    ("p1", "t1", "from_psig"),
+    [(101_325.0, 288.15, None), (90_812.0, 282.21, None), (101_325.0, 288.15, 120.0)],
+)
+def test_charge_time_against_independent_solve_ivp(
+    p1: float, t1: float, from_psig: float | None
+) -> None:
+    rep = charge_report(tank_ft3=4.2, to_psig=180.0, cut_in_psig=from_psig, p1_pa=p1, t1_k=t1)
+    ref = independent_charge_time(4.2 * FT3, from_psig or 0.0, 180.0, p1, t1)
+    assert rep["time_s"] == pytest.approx(ref, rel=0.01)
+    assert rep["p_tank_psig"][-1] >= 180.0
+    assert np.all(np.diff(rep["p_tank_psig"]) > 0)
+
+
+def test_charge_report_fields_and_bad_input() -> None:
+    rep = charge_report()
+    assert rep["eta_peak_pr"] == pytest.approx(7.86, abs=0.005)
+    assert rep["mdot_90psig_g_s"] == pytest.approx(
+        compressor_flow(PARAMS, 101_325.0 + 90 * PSI, 101_325.0, 288.15) * 1e3
+    )
+    assert rep["final_head_temp_K"] > 288.15
+    assert len(rep["t_s"]) == len(rep["p_tank_psig"]) == len(rep["t_head_k"])
+    with pytest.raises(ValueError, match="to_psig"):
+        charge_report(to_psig=210.0)
+    with pytest.raises(ValueError, match="tank_ft3"):
+        charge_report(tank_ft3=0.0)
+    with pytest.raises(ValueError, match="tank_ft3"):
+        charge_report(tank_ft3=-1.0)
+    with pytest.raises(ValueError, match="p1_pa"):
+        charge_report(p1_pa=float("nan"))
+
+
+# ------------------------------------------------------------------------------------ head
+
+HEAD = PARAMS.head
+HEAD_KW = {
+    "heat_capacity_j_k": HEAD.heat_capacity_j_k,
+    "conductance_in_w_k": HEAD.conductance_in_w_k,
+    "conductance_out_w_k": HEAD.conductance_out_w_k,
+}
+
+
+@pytest.mark.parametrize("running", [True, False])
+def test_head_rc_network_steady_state_and_time_constant(running: bool) -> None:
+    t2, t1, t0 = 520.0, 288.0, 300.0
+    t_inf, tau = head_steady_state(t2, t1, running=running, **HEAD_KW)
+    g = HEAD.conductance_in_w_k + HEAD.conductance_out_w_k if running else HEAD.conductance_out_w_k
+    assert tau == pytest.approx(HEAD.heat_capacity_j_k / g, rel=1e-12)
+    assert head_temperature_rate(t_inf, t2, t1, running=running, **HEAD_KW) == pytest.approx(
+        0.0, abs=1e-12
+    )
+    times = np.array([0.3, 1.0, 3.0]) * tau
+    sol = solve_ivp(
+        lambda _t, y: [head_temperature_rate(y[0], t2, t1, running=running, **HEAD_KW)],
+        (0, times[-1]),
+        [t0],
+        t_eval=times,
+        rtol=1e-11,
+        atol=1e-9,
+    )
+    np.testing.assert_allclose(sol.y[0], t_inf + (t0 - t_inf) * np.exp(-times / tau), rtol=1e-8)
+
+
+def test_stepper_head_cools_with_the_outer_time_constant() -> None:
+    prm = AfcParams(compressor_failed=True)
+    st = AfcStepper(prm, p1_pa=101_325.0, t1_k=288.15)
+    st.set_state(
+        dataclasses.replace(st.state, t_head_k=400.0), p1_pa=101_325.0, t1_k=288.15, time_s=0.0
+    )
+    _, tau = head_steady_state(0.0, 288.15, running=False, **HEAD_KW)
+    for _ in range(round(tau / 0.5)):
+        st.advance(0.0, 101_325.0, 288.15, 1400.0, 0.5)
+    expected = 288.15 + (400.0 - 288.15) * math.exp(-st.time_s / tau)
+    assert st.t_head_k == pytest.approx(expected, rel=1e-9)
+
+
+def test_stepper_head_warms_to_the_rc_asymptote() -> None:
+    # A huge tank holds p2 (so T2) constant while the compressor runs.
+    p1, t1 = 101_325.0, 288.15
+    prm = AfcParams(tank_volume_m3=1.0e5, initial_tank_psig=100.0, cut_in_psig=180.0)
+    st = AfcStepper(prm, p1_pa=p1, t1_k=t1)
+    t2 = discharge_temperature(p1 + 100.0 * PSI, p1, t1, COMP.polytropic_index)
+    t_inf, tau = head_steady_state(t2, t1, running=True, **HEAD_KW)
+    checks = {}
+    for k in range(1, round(3 * tau / 0.25) + 1):
+        st.advance(0.0, p1, t1, 1400.0, 0.25)
+        if k in (round(tau / 0.25), round(3 * tau / 0.25)):
+            checks[st.time_s] = st.t_head_k
+    assert st.compressor_on
+    for t, temp in checks.items():
+        assert temp == pytest.approx(t_inf + (t1 - t_inf) * math.exp(-t / tau), rel=1e-5)

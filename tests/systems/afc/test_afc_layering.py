@@ -1,0 +1,46 @@
+"""systems.afc keeps the house rules: no flight-model, MAVLink or bridge imports, no numpy
+in the stepper's hot path, no module-level mutable state."""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+
+import pytest
+
+import systems.afc
+
+PKG = pathlib.Path(systems.afc.__file__).parent
+FORBIDDEN = {"jsbsim", "pymavlink", "jsbsim_bridge", "gcs"}
+
+
+def _imports(path: pathlib.Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize("path", sorted(PKG.glob("*.py")), ids=lambda p: p.name)
+def test_no_forbidden_imports(path: pathlib.Path) -> None:
+    assert not (_imports(path) & FORBIDDEN)
+
+
+def test_stepper_does_not_use_numpy() -> None:
+    assert "numpy" not in _imports(PKG / "stepper.py")
+
+
+@pytest.mark.parametrize("path", sorted(PKG.glob("*.py")), ids=lambda p: p.name)
+def test_no_module_level_mutable_containers(path: pathlib.Path) -> None:
+    tree = ast.parse(path.read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
+                continue
+            value = node.value
+            assert not isinstance(value, ast.List | ast.Dict | ast.Set), ast.dump(node)
