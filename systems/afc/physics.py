@@ -218,6 +218,8 @@ def compressor_mass_flow(
         return cap
     k = (polytropic_index - 1.0) / polytropic_index
     head = pr**k - 1.0
+    if head <= 0.0:  # pr a few ulp above 1: the formula diverges, the cap holds
+        return cap
     eta = compressor_efficiency(pr, eta_coeffs)
     poly = eta * power_w * k / (R_AIR * t_suction_k * head)
     return min(poly, cap)

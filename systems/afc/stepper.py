@@ -861,8 +861,10 @@ class AfcStepper:
             # physics.compressor_mass_flow and discharge_temperature, inlined.
             cap = p1_pa / rt * self._c_cap
             pr_c = p_t / p1_pa
-            if pr_c > 1.0:
-                x = pr_c**self._c_k
+            x = pr_c**self._c_k if pr_c > 1.0 else 1.0
+            # x - 1 can round to zero for a pressure ratio a few ulp above 1: the flow
+            # formula diverges there and the displacement cap is the answer.
+            if x > 1.0:
                 c2, c1, c0 = self._c_eta
                 eta = (c2 * pr_c + c1) * pr_c + c0
                 mdc = eta * self._c_wk / (rt * (x - 1.0)) if eta > 0.0 else 0.0

@@ -219,3 +219,22 @@ def test_stepper_head_warms_to_the_rc_asymptote() -> None:
     assert st.compressor_on
     for t, temp in checks.items():
         assert temp == pytest.approx(t_inf + (t1 - t_inf) * math.exp(-t / tau), rel=1e-5)
+
+
+def test_a_pressure_ratio_a_few_ulp_above_one_gives_the_displacement_cap():
+    """Found by hypothesis: p2/p1 = 1 + 1 ulp makes (p2/p1)^k - 1 round to zero. Both the
+    readable model and the fast stepper must return the cap there, not divide by zero."""
+    params = AfcParams(cut_in_psig=1.0, cut_out_psig=10.0, initial_tank_psig=0.0)
+    p1, t1 = 90_812.0, 282.21
+    p2 = math.nextafter(math.nextafter(p1, math.inf), math.inf)
+    cap = p1 / (287.05 * t1) * params.compressor.displacement_m3_s
+    assert compressor_flow(params, p2, p1, t1) == pytest.approx(cap, rel=1e-12)
+    st = AfcStepper(params, p1_pa=p1, t1_k=t1)
+    st.set_state(
+        dataclasses.replace(st.state, m_tank_kg=p2 * params.tank_volume_m3 / (287.05 * t1)),
+        p1_pa=p1,
+        t1_k=t1,
+        time_s=0.0,
+    )
+    st.advance(0.0, p1, t1, 650.0, 1.0 / 120.0)
+    assert st.mdot_compressor_kg_s == pytest.approx(cap, rel=1e-9)
