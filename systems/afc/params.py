@@ -228,8 +228,11 @@ class AfcParams:
     """Keep the compressor off all the time."""
     initial_tank_psig: float = 180.0
     """Initial tank pressure [psig]: 180 = full, 0 = empty (ambient)."""
-    tank_volume_m3: float = 4.2 * FT3_M3
-    """Supply tank volume [m^3] (4.2 ft^3, the bench-test tank)."""
+    tank_volume_m3: float = 2.0 * FT3_M3
+    """Supply tank volume [m^3]: 2.0 ft^3 (57 L). The airframe carries a 10 lb tank; a 57 L
+    aluminium or composite vessel rated for 200 psig weighs about that, while the 4.2 ft^3
+    bench-test tank would weigh two to three times more. With it a full tank holds the
+    95 %-of-max roll command for about a minute ("tens of seconds")."""
     plenum_volume_m3: float = CALIBRATION.plenum_volume_m3
     """Volume of each wing plenum [m^3]."""
     supply_valve: OrificeParams = field(

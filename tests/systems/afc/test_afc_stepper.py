@@ -130,7 +130,9 @@ def test_fast_stepper_matches_solve_ivp_of_state_derivatives(metering: str, scen
     np.testing.assert_allclose(hist[:, COL["cmu_port"]], ref_cmu[:, 0], rtol=0, atol=5e-3 * amp)
     np.testing.assert_allclose(hist[:, COL["cmu_stbd"]], ref_cmu[:, 1], rtol=0, atol=5e-3 * amp)
     fast_x = st.state.to_array()
-    np.testing.assert_allclose(fast_x[:3], ref_x[:3], rtol=2e-4)  # air masses
+    # Air masses: the tank is advanced explicitly (its time constant is tens of seconds), so
+    # an EAM plenum riding on a falling tank lags it by a few 1e-4.
+    np.testing.assert_allclose(fast_x[:3], ref_x[:3], rtol=5e-4)
     np.testing.assert_allclose(fast_x[3:7], ref_x[3:7], rtol=0, atol=5e-3)  # openings
     np.testing.assert_allclose(fast_x[8:], ref_x[8:], rtol=1e-3, atol=1e-9)  # audit integrals
 
