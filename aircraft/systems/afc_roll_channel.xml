@@ -9,6 +9,16 @@
   Pilot command (read by the Python pilot/autopilot, set by maneuver scripts):
     fcs/afc/roll-cmd-norm                     directional command as a fraction of the
                                               maximum Cmu, -1..1, positive rolls right
+    fcs/afc/compressor-failed                 1 keeps the compressor off (scripts may set
+                                              it at any time)
+  Pneumatic state, written every step by the Python model so that scripts can react:
+    fcs/afc/tank-psig                         supply tank gauge pressure
+    fcs/afc/compressor-on                     1 while the compressor runs
+    fcs/afc/cmu-max                           the calibrated maximum Cmu (set at start-up)
+    fcs/afc/cmu-out-norm                      (computed here) directional output
+                                              (port - starboard) / cmu-max
+    fcs/afc/bridge-trimmed                    1 when the Python bridge has trimmed the
+                                              aircraft (scripts then skip their own trim)
   Geometry:
     fcs/afc/sref-ft2                          reference area S_ref of the Cmu definition
                                               (the pneumatic model's calibration; Python
@@ -32,9 +42,28 @@
   <property value="0.0"> fcs/afc/cmu-port </property>
   <property value="0.0"> fcs/afc/cmu-starboard </property>
   <property value="0.0"> fcs/afc/roll-cmd-norm </property>
-  <property value="3.80"> fcs/afc/sref-ft2 </property>
+  <property value="0.0"> fcs/afc/compressor-failed </property>
+  <property value="0.0"> fcs/afc/tank-psig </property>
+  <property value="0.0"> fcs/afc/compressor-on </property>
+  <property value="0.05"> fcs/afc/cmu-max </property>
+  <property value="0.0"> fcs/afc/bridge-trimmed </property>
+  <property value="2.4434"> fcs/afc/sref-ft2 </property>
   <property value="57.0"> fcs/afc/blown-area-ft2 </property>
   <property value="18.0"> fcs/afc/arm-ft </property>
+
+  <channel name="AFC output, normalised">
+    <fcs_function name="fcs/afc/cmu-out-norm">
+      <function>
+        <quotient>
+          <difference>
+            <property> fcs/afc/cmu-port </property>
+            <property> fcs/afc/cmu-starboard </property>
+          </difference>
+          <property> fcs/afc/cmu-max </property>
+        </quotient>
+      </function>
+    </fcs_function>
+  </channel>
 
   <channel name="AFC lift increments">
     <fcs_function name="fcs/afc/cmu-section-port">
