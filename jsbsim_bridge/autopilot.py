@@ -12,8 +12,13 @@ Loops (all per-step, JSBSim's dt):
   the bank's extra lift need is fed forward as ``theta += (CL/CL_alpha)(1/cos(phi) - 1)``;
 - **airspeed hold with the throttle**: PI on true airspeed about the trim throttle, with
   integrator clamping against windup;
-- **turn coordination with the rudder**: sideslip to zero (``-K_beta beta``) plus yaw
-  damping;
+- **turn coordination with the rudder, and AFC offloading**: sideslip to zero
+  (``-K_beta beta``) plus yaw damping, plus an integrator that moves the rudder against
+  the *steady* AFC command: in a held turn the roll due to yaw rate (Cl_r) must be opposed
+  all the time, which would bleed the tank at about twice what the compressor sustains;
+  a degree of sideslip does the same through the dihedral (Cl_beta) for free. The AFC keeps
+  the transients, the rudder trims out its steady share, like a trim system offloading an
+  actuator;
 - **lateral guidance**: the nonlinear L1 law of Park, Deyst and How (AIAA GNC 2004):
   ``a_cmd = 2 V^2 / L1 sin(eta)`` with eta the angle from the ground velocity to the
   line towards the reference point L1 ahead on the current leg, and the bank command
@@ -53,13 +58,14 @@ G0 = 9.80665
 class Gains:
     """Autopilot gains (SI; angles in rad, Cmu dimensionless).
 
-    The bank loop gives a Cmu of 0.05 (the maximum) for a 5 deg bank error; the pitch loop
-    uses about a third of the elevator range for a 10 deg pitch error; the L1 distance is
-    about ``zeta T V / pi`` for a 28 s guidance period with zeta = 0.75 at 34 m/s.
+    The bank loop gives the maximum Cmu for a 14 deg bank error (a gentler loop spends
+    less air); the pitch loop uses about a third of the elevator range for a 10 deg pitch
+    error; the L1 distance is about ``zeta T V / pi`` for a 60 s guidance period with
+    zeta = 0.75 at 34 m/s; the offloading integrator's time constant is a few seconds.
     """
 
-    k_phi: float = 0.55  # Cmu per rad of bank error
-    k_p: float = 0.25  # Cmu per rad/s of roll rate
+    k_phi: float = 0.20  # Cmu per rad of bank error (the maximum for about 14 deg)
+    k_p: float = 0.15  # Cmu per rad/s of roll rate
     k_h: float = 0.006  # rad of pitch per m of altitude error
     ki_h: float = 0.0004  # rad of pitch per m s
     theta_limit: float = math.radians(10.0)
@@ -70,6 +76,8 @@ class Gains:
     ki_v: float = 0.01  # throttle per m
     k_beta: float = 2.0  # rudder norm per rad of sideslip
     k_r: float = 0.5  # rudder norm per rad/s of yaw rate (washout-free yaw damper)
+    k_offload: float = 4.0  # rudder norm per Cmu second of AFC command (offloading)
+    offload_limit: float = 0.3  # largest rudder the offloading may hold
     l1_m: float = 500.0
     bank_limit: float = math.radians(25.0)
 
@@ -113,9 +121,11 @@ class Autopilot:
     loop_mission: bool = False
     reached: list[tuple[float, int]] = field(default_factory=list)
     acceptance_m: float = 250.0
+    writes_controls: bool = True
     guidance_period_s: float = 0.05
     _int_h: float = 0.0
     _int_v: float = 0.0
+    _int_r: float = 0.0
     _t_prev: float | None = None
     _leg_start: tuple[float, float] | None = None
     _next_guidance_t: float = -1.0
@@ -168,7 +178,13 @@ class Autopilot:
 
         # Rudder: coordinate (zero sideslip) and damp yaw about the turn's yaw rate.
         r_turn = G0 * math.tan(phi) / max(x[I_VT] * FT_TO_M, 10.0)
-        rudder = -g.k_beta * x[I_BETA] + g.k_r * (x[I_R] - r_turn)
+        # Offloading: a positive (right-roll) AFC command held for long asks for sideslip to
+        # the left (beta < 0), which the dihedral turns into right roll: nose right, i.e.
+        # negative rudder (Cn_dr < 0).
+        off = self._int_r - g.k_offload * cmu * dt
+        lim_r = g.offload_limit
+        self._int_r = lim_r if off > lim_r else (-lim_r if off < -lim_r else off)
+        rudder = -g.k_beta * x[I_BETA] + g.k_r * (x[I_R] - r_turn) + self._int_r
         rudder = min(max(rudder, -1.0), 1.0)
         return cmu, elevator, rudder, throttle
 

@@ -18,7 +18,7 @@ for the values handed to the SI models, which are converted with the factors of
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -26,6 +26,7 @@ import jsbsim
 
 from jsbsim_bridge.properties import Bound
 from jsbsim_bridge.recorder import Recorder
+from jsbsim_bridge.units import FT_TO_M, M_TO_FT, PA_TO_PSI, PSF_TO_PA, RANKINE_TO_K
 
 STATE_KEYS: tuple[str, ...] = (
     "lat",
@@ -56,12 +57,24 @@ I_ALPHA, I_BETA, I_QBAR, I_PAMB, I_TAMB, I_VN, I_VE, I_VD = range(11, 19)
 GROUND_H_AGL_FT = 4.0
 """The CG is 3.3 ft above the ground on the gear: below 4 ft the aircraft has landed."""
 
+NEAR_GROUND_FT = 40.0
+"""Below this height the attitude is checked for a wing tip, nose or tail touching."""
+
+HALF_SPAN_FT = 23.75
+HALF_LENGTH_FT = 16.0
+
 MAX_TAS_FPS = 600.0
 """A true airspeed above this (3x the airframe's Vmax) means the model diverged [ft/s]."""
 
 
 class Pilot(Protocol):
-    """Source of the control inputs each step (a maneuver, a script, an autopilot)."""
+    """Source of the control inputs each step (a maneuver, a script, an autopilot).
+
+    A pilot whose ``writes_controls`` is False only gives the roll command: elevator,
+    rudder and throttle are then left to whatever set them (the trim, a JSBSim script).
+    """
+
+    writes_controls: bool
 
     def commands(self, t: float, x: Sequence[float]) -> tuple[float, float, float, float]:
         """Roll command (directional Cmu), elevator, rudder and throttle (normalised).
@@ -78,10 +91,63 @@ class HoldTrim:
     elevator: float = 0.0
     rudder: float = 0.0
     throttle: float = 0.75
+    roll_cmd: float = 0.0
+    writes_controls: bool = True
 
     def commands(self, t: float, x: Sequence[float]) -> tuple[float, float, float, float]:
-        """The trim controls, no roll command."""
-        return 0.0, self.elevator, self.rudder, self.throttle
+        """The trim controls and a constant roll command."""
+        return self.roll_cmd, self.elevator, self.rudder, self.throttle
+
+
+class ScriptPilot:
+    """The pilot of a JSBSim script: the script sets ``fcs/afc/roll-cmd-norm`` (a fraction
+    of the maximum Cmu) through its events; elevator, rudder and throttle are not touched:
+    they stay where the trim and the script put them ("pitch and yaw inputs held")."""
+
+    writes_controls = False
+
+    def __init__(self, bound: Bound, cmu_max: float) -> None:
+        self._roll = bound.node("roll_cmd").get_double_value
+        self._elev = bound.node("elevator").get_double_value
+        self._rud = bound.node("rudder").get_double_value
+        self._thr = bound.node("throttle").get_double_value
+        self.cmu_max = cmu_max
+
+    def commands(self, t: float, x: Sequence[float]) -> tuple[float, float, float, float]:
+        """The script's roll command in Cmu, and the current controls (for the record)."""
+        return self._roll() * self.cmu_max, self._elev(), self._rud(), self._thr()
+
+
+class Afc(Protocol):
+    """The pneumatic model as the loop uses it (``systems.afc.AfcStepper``)."""
+
+    compressor_on: bool
+    p_tank_pa: float
+    p1_pa: float
+
+    def advance(
+        self, cmd_directional_cmu: float, p1_pa: float, t1_k: float, qbar_pa: float, dt_s: float
+    ) -> tuple[float, float]:
+        """Advance by dt; return each side's Cmu."""
+        ...
+
+    def signal_values(self) -> tuple[float, ...]:
+        """The step's signals, in the order of the model's signal names."""
+        ...
+
+    def set_compressor_failed(self, failed: bool) -> None:
+        """Fail (or restore) the compressor from now on."""
+        ...
+
+
+class WindField(Protocol):
+    """A wind field evaluated at the aircraft's position (local frame, SI)."""
+
+    def wind_ned(
+        self, north_m: float, east_m: float, alt_m: float, t: float
+    ) -> tuple[float, float, float]:
+        """Wind velocity (towards) north, east, down [m/s]."""
+        ...
 
 
 class Observer(Protocol):
@@ -116,12 +182,20 @@ class Lockstep:
         Its bound property nodes.
     pilot
         Source of the control inputs.
-    extra_columns
-        Names of values appended by ``record_extra`` each step after the state columns.
-    record_extra
-        Called each step after ``fdm.run()``; returns extra values to record.
+    afc
+        The pneumatic model; without it the jets stay off.
+    afc_signal_names
+        Names of the values ``afc.signal_values()`` returns (recorded each step).
+    wind
+        Wind field evaluated at the aircraft each step (``frame`` places the aircraft);
+        None is still air.
+    frame
+        Local frame of the wind field.
     observers
         Fed with state snapshots at their own ``period_s``.
+    script
+        True when a JSBSim script drives the run: its end (``run()`` returning false) is
+        a normal completion.
     """
 
     def __init__(
@@ -130,22 +204,30 @@ class Lockstep:
         bound: Bound,
         *,
         pilot: Pilot,
-        extra_columns: Sequence[str] = (),
-        record_extra: Callable[[], tuple[float, ...]] | None = None,
+        afc: Afc | None = None,
+        afc_signal_names: Sequence[str] = (),
+        wind: WindField | None = None,
+        frame: Any = None,
         observers: Sequence[Observer] = (),
+        script: bool = False,
     ) -> None:
         self.fdm = fdm
         self.bound = bound
         self.pilot = pilot
-        self.extra_columns = tuple(extra_columns)
-        self.record_extra = record_extra
+        self.afc = afc
+        self.afc_signal_names = tuple(afc_signal_names) if afc is not None else ()
+        self.wind = wind
+        self.frame = frame
+        if wind is not None and frame is None:
+            raise ValueError("a wind field needs the local frame that places the aircraft")
         self.observers = tuple(observers)
+        self.script = script
         self.dt = fdm.get_delta_t()
         self.recorder: Recorder | None = None
 
     @property
     def columns(self) -> tuple[str, ...]:
-        """Raw columns of the recorder: time, the state, the controls, the extras."""
+        """Raw recorded columns: time, the state, the controls, the AFC signals."""
         return (
             "time",
             *STATE_KEYS,
@@ -153,11 +235,12 @@ class Lockstep:
             "elevator",
             "rudder",
             "throttle",
-            *self.extra_columns,
+            *(f"afc.{n}" for n in self.afc_signal_names),
         )
 
-    def run(self, duration_s: float) -> RunOutcome:
-        """Advance for ``duration_s`` seconds or until a guard stops the run.
+    def run(self, duration_s: float | None) -> RunOutcome:
+        """Advance for ``duration_s`` seconds (None: until the script ends) or until a
+        guard stops the run.
 
         A ``KeyboardInterrupt`` ends the run with status ``interrupted``; everything
         recorded so far is kept.
@@ -167,43 +250,97 @@ class Lockstep:
         set_elev = b.node("elevator").set_double_value
         set_rud = b.node("rudder").set_double_value
         set_thr = b.node("throttle").set_double_value
+        set_cp = b.node("cmu_port").set_double_value
+        set_cs = b.node("cmu_stbd").set_double_value
+        set_tank = b.node("afc_tank_psig").set_double_value
+        set_comp = b.node("afc_compressor_on").set_double_value
+        get_failed = b.node("afc_compressor_failed").get_double_value
+        set_wn = b.node("wind_north").set_double_value
+        set_we = b.node("wind_east").set_double_value
+        set_wd = b.node("wind_down").set_double_value
         time_now = b.node("time").get_double_value
         run = self.fdm.run
         pilot = self.pilot.commands
-        extra = self.record_extra
-        steps = max(1, round(duration_s / self.dt))
-        rec = Recorder(self.columns, steps + 1)
+        writes = self.pilot.writes_controls
+        afc = self.afc
+        afc_signals = afc.signal_values if afc is not None else tuple
+        # A script fails the compressor through fcs/afc/compressor-failed; the model's own
+        # setting stands until the property changes.
+        prop_failed = get_failed() > 0.5
+        if afc is not None and prop_failed:
+            afc.set_compressor_failed(True)
+        wind = self.wind.wind_ned if self.wind is not None else None
+        to_ne = self.frame.to_north_east if self.frame is not None else _no_frame
+        dt = self.dt
+        if duration_s is None:
+            if not self.script:
+                raise ValueError("a run without a script needs a duration")
+            steps = 10**9
+            capacity = round(900.0 / dt)
+        else:
+            steps = max(1, round(duration_s / dt))
+            capacity = steps + 1
+        rec = Recorder(self.columns, capacity)
         self.recorder = rec
         append, flush = rec.append, rec.maybe_flush
         observers = [(o, o.period_s) for o in self.observers]
-        next_obs = [0.0] * len(observers)
         t = time_now()
+        next_obs = [t - 0.5 * dt] * len(observers)
         status, cause, done = "completed", "", 0
         try:
-            for done in range(steps):  # noqa: B007 - the count is the outcome's
+            for done in range(steps):
                 x = [g() for g in getters]
-                if not x[I_VT] < MAX_TAS_FPS or x[I_H] != x[I_H]:
+                # A NaN anywhere in the state reaches these within a step (coupled dynamics).
+                chk = x[I_H] + x[I_PHI] + x[I_THETA] + x[I_P] + x[I_Q] + x[I_R]
+                if not x[I_VT] < MAX_TAS_FPS or chk != chk:
                     status = "diverged"
                     cause = _divergence_cause(x)
                     break
-                if x[I_HAGL] < GROUND_H_AGL_FT:
+                if x[I_HAGL] < NEAR_GROUND_FT and _touching(x):
                     status, cause = "ground", f"ground contact at t = {t:.2f} s"
                     break
+                if wind is not None:
+                    n, e = to_ne(x[I_LAT], x[I_LON])
+                    wn, we, wd = wind(n, e, x[I_H] * FT_TO_M, t)
+                    set_wn(wn * M_TO_FT)
+                    set_we(we * M_TO_FT)
+                    set_wd(wd * M_TO_FT)
                 roll, elev, rud, thr = pilot(t, x)
-                set_elev(elev)
-                set_rud(rud)
-                set_thr(thr)
-                if extra is None:
-                    append((t, *x, roll, elev, rud, thr))
+                if writes:
+                    set_elev(elev)
+                    set_rud(rud)
+                    set_thr(thr)
+                if afc is not None:
+                    if (get_failed() > 0.5) is not prop_failed:
+                        prop_failed = not prop_failed
+                        afc.set_compressor_failed(prop_failed)
+                    cp, cs = afc.advance(
+                        roll,
+                        x[I_PAMB] * PSF_TO_PA,
+                        x[I_TAMB] * RANKINE_TO_K,
+                        x[I_QBAR] * PSF_TO_PA,
+                        dt,
+                    )
+                    set_cp(cp)
+                    set_cs(cs)
+                    set_tank((afc.p_tank_pa - afc.p1_pa) * PA_TO_PSI)
+                    set_comp(1.0 if afc.compressor_on else 0.0)
+                    append((t, *x, roll, elev, rud, thr, *afc_signals()))
                 else:
-                    append((t, *x, roll, elev, rud, thr, *extra()))
+                    append((t, *x, roll, elev, rud, thr))
                 if observers:
                     for i, (obs, period) in enumerate(observers):
                         if t >= next_obs[i]:
                             obs.observe(t, x)
-                            next_obs[i] = t + period
+                            # On a fixed schedule, half a step early so that rounding of
+                            # the accumulated time never skips a step.
+                            next_obs[i] += period * (1 + (t - next_obs[i]) // period)
+                            next_obs[i] = max(next_obs[i], t + 0.5 * dt)
                 if not run():
-                    status, cause = "diverged", "JSBSim's run() returned false"
+                    if not self.script:
+                        status, cause = "diverged", "JSBSim's run() returned false"
+                    t = time_now()
+                    done += 1
                     break
                 t = time_now()
                 flush()
@@ -211,7 +348,25 @@ class Lockstep:
                 done = steps
         except KeyboardInterrupt:
             status, cause = "interrupted", f"interrupted at t = {t:.2f} s"
+        except ValueError as exc:  # a model refused a non-finite value: stop, name it
+            status, cause = "diverged", f"at t = {t:.2f} s: {exc}"
         return RunOutcome(status=status, end_time_s=t, steps=done, cause=cause)
+
+
+def _touching(x: Sequence[float]) -> bool:
+    """Whether the lowest point of the airframe (gear, a wing tip, nose or tail, from the
+    attitude) is at the ground: a banked aircraft hits with a wing tip long before its CG
+    comes down to gear height, and JSBSim's contact springs blow up at flight speed."""
+    lowest = (
+        GROUND_H_AGL_FT
+        + HALF_SPAN_FT * abs(math.sin(x[I_PHI]))
+        + HALF_LENGTH_FT * abs(math.sin(x[I_THETA]))
+    )
+    return x[I_HAGL] < lowest
+
+
+def _no_frame(lat: float, lon: float) -> tuple[float, float]:
+    raise ValueError("no local frame")
 
 
 def _divergence_cause(x: Sequence[float]) -> str:

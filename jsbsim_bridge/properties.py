@@ -82,6 +82,17 @@ REGISTRY: dict[str, Property] = {
         name="fcs/afc/blown-area-ft2", unit="ft2", meaning="planform area of one blown section"
     ),
     "afc_arm": _P(name="fcs/afc/arm-ft", unit="ft", meaning="AFC moment arm"),
+    "afc_compressor_failed": _P(
+        name="fcs/afc/compressor-failed",
+        unit="-",
+        meaning="1 keeps the compressor off (scripts set it)",
+    ),
+    "afc_cmu_out_norm": _P(
+        name="fcs/afc/cmu-out-norm",
+        unit="-",
+        meaning="directional Cmu output over the maximum (XML computes it)",
+    ),
+    "terminate": _P(name="simulation/terminate", unit="-", meaning="a script ended the run"),
     "roll_cmd": _P(
         name="fcs/afc/roll-cmd-norm",
         unit="-",
@@ -90,6 +101,12 @@ REGISTRY: dict[str, Property] = {
     # --- inputs written every step --------------------------------------------------------
     "cmu_port": _P(name="fcs/afc/cmu-port", unit="-", meaning="port jet Cmu", write=True),
     "cmu_stbd": _P(name="fcs/afc/cmu-starboard", unit="-", meaning="starboard jet Cmu", write=True),
+    "afc_tank_psig": _P(
+        name="fcs/afc/tank-psig", unit="psig", meaning="supply tank pressure", write=True
+    ),
+    "afc_compressor_on": _P(
+        name="fcs/afc/compressor-on", unit="-", meaning="1 while the compressor runs", write=True
+    ),
     "elevator": _P(name="fcs/elevator-cmd-norm", unit="-", meaning="elevator command", write=True),
     "rudder": _P(name="fcs/rudder-cmd-norm", unit="-", meaning="rudder command", write=True),
     "throttle": _P(name="fcs/throttle-cmd-norm", unit="-", meaning="throttle command", write=True),
@@ -120,6 +137,15 @@ REGISTRY: dict[str, Property] = {
     "ic_lon": _P(name="ic/long-gc-deg", unit="deg", meaning="initial longitude", write=True),
     "ic_terrain": _P(
         name="ic/terrain-elevation-ft", unit="ft", meaning="terrain elevation", write=True
+    ),
+    "afc_cmu_max": _P(
+        name="fcs/afc/cmu-max", unit="-", meaning="calibrated maximum Cmu", write=True
+    ),
+    "afc_bridge_trimmed": _P(
+        name="fcs/afc/bridge-trimmed",
+        unit="-",
+        meaning="1: the bridge trimmed, scripts skip their trim",
+        write=True,
     ),
     "hold_down": _P(
         name="forces/hold-down",

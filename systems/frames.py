@@ -56,14 +56,16 @@ class LocalFrame:
         s = math.sin(lat)
         return WGS84_A_M / math.sqrt(1.0 - _E2 * s * s) * math.cos(lat)
 
+    @cached_property
+    def origin_rad(self) -> tuple[float, float]:
+        """Origin latitude and longitude [rad]."""
+        return math.radians(self.lat0_deg), math.radians(self.lon0_deg)
+
     def to_north_east(self, lat_rad: float, lon_rad: float) -> tuple[float, float]:
         """Local north and east [m] of a geodetic position given in radians."""
-        dlon = lon_rad - math.radians(self.lon0_deg)
-        dlon = (dlon + math.pi) % (2.0 * math.pi) - math.pi
-        return (
-            (lat_rad - math.radians(self.lat0_deg)) * self.meridional_radius_m,
-            dlon * self.east_radius_m,
-        )
+        lat0, lon0 = self.origin_rad
+        dlon = (lon_rad - lon0 + math.pi) % (2.0 * math.pi) - math.pi
+        return (lat_rad - lat0) * self.meridional_radius_m, dlon * self.east_radius_m
 
     def to_lat_lon_deg(self, north_m: float, east_m: float) -> tuple[float, float]:
         """Geodetic latitude and longitude [deg] of a local position [m]."""
