@@ -43,6 +43,19 @@ def _number(lo: float, hi: float, *, lo_open: bool = False) -> Callable[[str], f
     return parse
 
 
+def _int(lo: int, hi: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value} is outside [{lo}, {hi}]")
+        return value
+
+    return parse
+
+
 def _print_json(payload: dict[str, Any]) -> None:
     from jsbsim_bridge.recorder import _jsonable
 
@@ -99,25 +112,122 @@ def cmd_trim(args: argparse.Namespace) -> int:
 
 def cmd_fly(args: argparse.Namespace) -> int:
     """Fly a maneuver headless and write history.csv and summary.json."""
-    from jsbsim_bridge.flight import fly_level
+    from jsbsim_bridge.flight import fly_level, fly_script, resolve_script, write_afc_run
+    from jsbsim_bridge.recorder import prepare_output_dir
 
-    if args.maneuver != "level":
-        raise AfcsimError(f"unknown maneuver {args.maneuver!r}; available: level")
-    summary = fly_level(
-        args.out,
+    if args.maneuver == "level":
+        summary = fly_level(
+            args.out,
+            duration_s=args.duration or 120.0,
+            aircraft=args.aircraft,
+            root=args.root,
+            altitude_ft=args.altitude_ft,
+            throttle=args.throttle,
+            verbose=args.verbose,
+        )
+        print(
+            f"{summary['status']}: {summary['duration_s']:.1f} s flown, "
+            f"max altitude deviation {summary['max_altitude_deviation_ft']:.1f} ft, "
+            f"max bank {summary['max_abs_bank_deg']:.2f} deg -> {args.out}"
+        )
+        return 0 if summary["status"] == "completed" else 1
+    name, script = resolve_script(args.maneuver, args.root)
+    prepare_output_dir(args.out)  # fail before flying, not after
+    run = fly_script(
+        script,
+        maneuver=name,
+        metering=args.metering,
+        cut_in_psig=args.cut_in,
         duration_s=args.duration,
-        aircraft=args.aircraft,
         root=args.root,
-        altitude_ft=args.altitude_ft,
-        throttle=args.throttle,
         verbose=args.verbose,
     )
+    summary = write_afc_run(run, args.out, plot=args.plot)
     print(
-        f"{summary['status']}: {summary['duration_s']:.1f} s flown, "
-        f"max altitude deviation {summary['max_altitude_deviation_ft']:.1f} ft, "
-        f"max bank {summary['max_abs_bank_deg']:.2f} deg -> {args.out}"
+        f"{summary['status']}: {name}, {summary['metering']}, cut-in "
+        f"{summary['cut_in_psig']:g} psig, {summary['duration_s']:.1f} s, "
+        f"min altitude {summary['min_altitude_ft']:.0f} ft -> {args.out}"
     )
-    return 0 if summary["status"] in ("completed", "ground") else 1
+    return 0 if summary["status"] == "completed" else 1
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """Run a study in parallel and write its tables, figures and report."""
+    from jsbsim_bridge.afc_report import write_report
+    from jsbsim_bridge.recorder import prepare_output_dir
+    from jsbsim_bridge.study import afc_study_specs, run_specs
+
+    if args.kind != "afc":
+        raise AfcsimError(f"unknown study {args.kind!r}; available: afc")
+    out = prepare_output_dir(args.out)
+    specs = afc_study_specs()
+    try:
+        summaries = run_specs(specs, out, jobs=args.jobs)
+    except KeyboardInterrupt:
+        kept = len(list((out / "runs").glob("*/summary.json")))
+        print(
+            f"afcsim: interrupted; {kept} finished runs kept in {out} (run again to resume)",
+            file=sys.stderr,
+        )
+        return 130
+    write_report(out, specs, summaries)
+    failed = [s for s in summaries if s.get("status") not in ("completed",)]
+    print(
+        f"{len(summaries)} runs ({sum(1 for s in summaries if s.get('skipped'))} kept from "
+        f"before); {len(failed)} did not complete -> {out / 'report.md'}"
+    )
+    return 0
+
+
+def cmd_charge(args: argparse.Namespace) -> int:
+    """Charge the supply tank with the compressor model and report it."""
+    from systems.afc import charge_report
+
+    try:
+        rep = charge_report(tank_ft3=args.tank_ft3, to_psig=args.to_psig, cut_in_psig=args.cut_in)
+    except ValueError as exc:
+        raise AfcsimError(str(exc)) from None
+    if args.plot:
+        from jsbsim_bridge.plots import plot_charge
+
+        plot_charge(rep, args.plot)
+    series = {k: v for k, v in rep.items() if isinstance(v, list)}
+    scalars = {k: v for k, v in rep.items() if k not in series}
+    if args.json:
+        _print_json(scalars)
+    else:
+        for key, value in scalars.items():
+            print(f"{key:>24}: {value}")
+    return 0
+
+
+def cmd_afc_calibration(args: argparse.Namespace) -> int:
+    """Standalone calibration figures of the pneumatic model at the reference qbar."""
+    from systems.afc import calibration_report
+
+    try:
+        rep = calibration_report()
+    except ValueError as exc:
+        raise AfcsimError(str(exc)) from None
+    if args.json:
+        _print_json(rep)
+    else:
+        for key, value in rep.items():
+            print(f"{key:>28}: {value}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Measure step costs side by side in one run (and the study's wall time)."""
+    from jsbsim_bridge.bench import run_bench
+
+    rep = run_bench(quick=args.quick, jobs=args.jobs)
+    if args.json:
+        _print_json(rep)
+    else:
+        for key, value in rep.items():
+            print(f"{key:>20}: {value}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -154,16 +264,67 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_trim)
 
     p = sub.add_parser("fly", help="fly a maneuver headless, write history and summary")
-    p.add_argument("maneuver", help="maneuver name: level")
+    p.add_argument(
+        "maneuver",
+        help="level, max-roll, slalom, slalom-compressor-off, or a JSBSim script file (.xml)",
+    )
     aircraft_options(p)
+    p.add_argument("--metering", default="VAM", help="SVM, EAM or VAM (default VAM)")
+    p.add_argument(
+        "--cut-in",
+        type=_number(0, 300),
+        default=120.0,
+        help="compressor cut-in pressure, psig (default 120)",
+    )
     p.add_argument(
         "--duration",
         type=_number(0, 3600, lo_open=True),
-        default=120.0,
-        help="seconds to fly (default 120)",
+        default=None,
+        help="seconds to fly (default: 120 for level, the script's end)",
     )
     p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--plot", action="store_true", help="also write run.png")
     p.set_defaults(func=cmd_fly)
+
+    p = sub.add_parser("study", help="run a whole trade study in parallel (afc)")
+    p.add_argument("kind", help="afc: every metering x cut-in x maneuver")
+    p.add_argument("--out", type=Path, required=True, help="output directory (resumable)")
+    p.add_argument("--jobs", type=_int(1, 64), default=2, help="parallel processes (2)")
+    p.add_argument("--verbose", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("charge", help="charge the supply tank with the compressor model")
+    p.add_argument(
+        "--tank-ft3", type=_number(-1e9, 1e9), default=4.2, help="tank volume, ft3 (default 4.2)"
+    )
+    p.add_argument(
+        "--to-psig",
+        type=_number(-1e9, 1e9),
+        default=180.0,
+        help="target pressure, psig (default 180)",
+    )
+    p.add_argument(
+        "--cut-in",
+        type=_number(-1e9, 1e9),
+        default=None,
+        help="pressure-switch cut-in, psig (default: none, charge straight)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", type=Path, default=None, help="PNG of pressure and temperature")
+    p.add_argument("--verbose", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_charge)
+
+    p = sub.add_parser("afc-calibration", help="calibration figures of the AFC model")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--verbose", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_afc_calibration)
+
+    p = sub.add_parser("bench", help="step-cost benchmark, measured side by side")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quick", action="store_true", help="skip the study wall-time run")
+    p.add_argument("--jobs", type=_int(1, 64), default=2, help="study processes (2)")
+    p.add_argument("--verbose", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

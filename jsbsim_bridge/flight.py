@@ -63,17 +63,10 @@ def _deg(key: str) -> Any:
 def state_output_columns(frame: LocalFrame) -> list[OutputColumn]:
     """History CSV columns of the aircraft state, converted from the raw JSBSim columns."""
 
-    def north(raw: Mapping[str, np.ndarray]) -> np.ndarray:
-        return (raw["lat"] - math.radians(frame.lat0_deg)) * frame.meridional_radius_m
-
-    def east(raw: Mapping[str, np.ndarray]) -> np.ndarray:
-        dlon = raw["lon"] - math.radians(frame.lon0_deg)
-        return ((dlon + math.pi) % (2 * math.pi) - math.pi) * frame.east_radius_m
-
     return [
         ("time_s", lambda raw: raw["time"]),
-        ("north_m", north),
-        ("east_m", east),
+        ("north_m", lambda raw: state_ne(raw, frame)[0]),
+        ("east_m", lambda raw: state_ne(raw, frame)[1]),
         ("altitude_ft", lambda raw: raw["h_sl"]),
         ("altitude_m", lambda raw: raw["h_sl"] * FT_TO_M),
         ("roll_deg", _deg("phi")),
@@ -148,5 +141,316 @@ def _write_run(
         "min_altitude_ft": float(np.min(h)),
         "final_heading_deg": float(np.degrees(raw["psi"][-1]) % 360.0),
     }
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+MANEUVERS: dict[str, str] = {
+    "max-roll": "afc_max_roll.xml",
+    "slalom": "afc_slalom.xml",
+    "slalom-compressor-off": "afc_slalom_compressor_off.xml",
+}
+"""The spec's maneuvers and their JSBSim scripts in the root's ``scripts/``."""
+
+
+def resolve_script(maneuver: str, root: Path | None = None) -> tuple[str, Path]:
+    """Maneuver name (or a script file path) to (name, absolute script path).
+
+    Raises
+    ------
+    AfcsimError
+        An unknown name that is not an existing ``.xml`` file.
+    """
+    from jsbsim_bridge.loader import default_root
+
+    root = default_root() if root is None else Path(root)
+    if maneuver in MANEUVERS:
+        return maneuver, (root / "scripts" / MANEUVERS[maneuver]).resolve()
+    path = Path(maneuver)
+    if path.suffix.lower() == ".xml":
+        if not path.is_file():
+            raise AfcsimError(f"script {maneuver!r} does not exist")
+        return path.stem, path.resolve()
+    names = ", ".join([*MANEUVERS, "level"])
+    raise AfcsimError(f"unknown maneuver {maneuver!r}; available: {names}, or a script .xml")
+
+
+@dataclass(kw_only=True)
+class AfcRun:
+    """What a maneuver flight produced, before it is written."""
+
+    maneuver: str
+    script: Path
+    setup: Setup
+    loop: Lockstep
+    outcome: RunOutcome
+    params: Any
+    cmu_max: float
+
+
+def fly_script(
+    script: Path,
+    *,
+    maneuver: str,
+    metering: str,
+    cut_in_psig: float,
+    duration_s: float | None = None,
+    root: Path | None = None,
+    verbose: bool = False,
+) -> AfcRun:
+    """Fly a JSBSim script with the AFC model in lockstep (nothing written).
+
+    The script's ``<use>`` names the aircraft and its initial condition; the bridge trims
+    level flight there at 75 % throttle (JSBSim's trim inside the airspeed search), tells
+    the script so (``fcs/afc/bridge-trimmed``), and steps JSBSim and the pneumatics
+    together until the script ends (or ``duration_s``).
+    """
+    import jsbsim
+
+    from jsbsim_bridge.loader import default_root, native_output
+    from jsbsim_bridge.lockstep import ScriptPilot
+    from jsbsim_bridge.units import PSF_TO_PA, RANKINE_TO_K
+    from systems.afc import SIGNAL_NAMES, AfcParams, AfcStepper
+    from systems.afc.reports import max_cmu
+
+    try:
+        params = AfcParams(metering=metering, cut_in_psig=cut_in_psig)
+    except ValueError as exc:
+        raise AfcsimError(str(exc)) from None
+    if duration_s is not None and not (math.isfinite(duration_s) and 0 < duration_s <= 3600):
+        raise AfcsimError(f"duration must be in (0, 3600] s, got {duration_s}")
+    root = default_root() if root is None else Path(root)
+    if not verbose:
+        jsbsim.FGJSBBase().debug_lvl = 0
+    with native_output(verbose) as out:
+        fdm = jsbsim.FGFDMExec(str(root))
+        fdm.set_debug_level(1 if verbose else 0)
+        try:
+            ok = fdm.load_script(str(script))
+            reason = ""
+        except jsbsim.BaseError as exc:
+            ok, reason = False, " ".join(str(exc).split())
+    if not ok:
+        reason = reason or out.last_lines() or "JSBSim gave no reason"
+        raise AfcsimError(f"JSBSim could not load script {script.name!r}: {reason}")
+    bound = bind(fdm)
+    frame = LocalFrame(
+        lat0_deg=float(fdm["ic/lat-geod-deg"]), lon0_deg=float(fdm["ic/long-gc-deg"])
+    )
+    trim = trim_level(
+        fdm,
+        bound,
+        altitude_ft=float(fdm["ic/h-sl-ft"]),
+        throttle=0.75,
+        heading_deg=float(fdm["ic/psi-true-deg"]),
+        lat_deg=frame.lat0_deg,
+        lon_deg=frame.lon0_deg,
+        verbose=verbose,
+    )
+    setup = Setup(fdm=fdm, bound=bound, trim=trim, frame=frame)
+    p1 = bound.get("p_amb") * PSF_TO_PA
+    t1 = bound.get("t_amb") * RANKINE_TO_K
+    sref_xml_m2 = bound.get("afc_sref") * FT_TO_M**2
+    if not math.isclose(sref_xml_m2, params.s_ref_m2, rel_tol=2e-3):
+        raise AfcsimError(
+            f"aircraft XML fcs/afc/sref-ft2 = {bound.get('afc_sref'):.3f} ft2 does not match "
+            f"the pneumatic model's S_ref = {params.s_ref_m2 / FT_TO_M**2:.3f} ft2"
+        )
+    # The maneuvers command fractions of the maximum Cmu the system can give at the
+    # reference flight condition (plenum at 30 psig, slot fully open).
+    cmu_max = max_cmu(params, trim.qbar_psf * PSF_TO_PA, p1, t1)
+    bound.set("afc_cmu_max", cmu_max)
+    bound.set("afc_bridge_trimmed", 1.0)
+    try:
+        afc = AfcStepper(params, p1_pa=p1, t1_k=t1)
+    except ValueError as exc:
+        raise AfcsimError(str(exc)) from None
+    loop = Lockstep(
+        fdm,
+        bound,
+        pilot=ScriptPilot(bound, cmu_max),
+        afc=afc,
+        afc_signal_names=SIGNAL_NAMES,
+        script=True,
+    )
+    outcome = loop.run(duration_s)
+    return AfcRun(
+        maneuver=maneuver,
+        script=script,
+        setup=setup,
+        loop=loop,
+        outcome=outcome,
+        params=params,
+        cmu_max=cmu_max,
+    )
+
+
+def afc_output_columns() -> list[OutputColumn]:
+    """History CSV columns of the AFC system (from the ``afc.*`` raw columns)."""
+    from jsbsim_bridge.units import PA_TO_PSI
+
+    def psig(key: str) -> Any:
+        return lambda raw: (raw[key] - raw["afc.p1_pa"]) * PA_TO_PSI
+
+    def same(key: str) -> Any:
+        return lambda raw: raw[key]
+
+    return [
+        ("cmu_cmd_directional", same("afc.cmd_directional_cmu")),
+        ("cmu_cmd_port", same("afc.cmd_cmu_port")),
+        ("cmu_cmd_stbd", same("afc.cmd_cmu_stbd")),
+        ("cmu_port", same("afc.cmu_port")),
+        ("cmu_stbd", same("afc.cmu_stbd")),
+        ("cmu_directional", same("afc.cmu_directional")),
+        ("tank_psig", psig("afc.p_tank_pa")),
+        ("plenum_port_psig", psig("afc.p_plenum_port_pa")),
+        ("plenum_stbd_psig", psig("afc.p_plenum_stbd_pa")),
+        ("valve_port_open", same("afc.u_valve_port")),
+        ("valve_stbd_open", same("afc.u_valve_stbd")),
+        ("slot_port_open", same("afc.u_slot_port")),
+        ("slot_stbd_open", same("afc.u_slot_stbd")),
+        ("compressor_on", same("afc.compressor_on")),
+        ("compressor_mdot_g_s", lambda raw: raw["afc.mdot_compressor_kg_s"] * 1e3),
+        ("head_temperature_k", same("afc.t_head_k")),
+        ("slot_port_mdot_g_s", lambda raw: raw["afc.mdot_slot_port_kg_s"] * 1e3),
+        ("slot_stbd_mdot_g_s", lambda raw: raw["afc.mdot_slot_stbd_kg_s"] * 1e3),
+        ("overpressure_events", same("afc.overpressure_count")),
+    ]
+
+
+def afc_run_summary(run: AfcRun) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """The run's summary (figures of merit) and its raw columns."""
+    from jsbsim_bridge.units import PA_TO_PSI
+    from systems.afc import merit
+
+    data = run.loop.recorder.array() if run.loop.recorder is not None else np.empty((0, 0))
+    raw = {name: data[:, i] for i, name in enumerate(run.loop.columns)}
+    s = run.setup
+    p = run.params
+    n = len(raw["time"])
+    summary: dict[str, Any] = {
+        "status": run.outcome.status,
+        "cause": run.outcome.cause,
+        "maneuver": run.maneuver,
+        "script": run.script.name,
+        "metering": p.metering.value,
+        "cut_in_psig": p.cut_in_psig,
+        "cmu_max": run.cmu_max,
+        "duration_s": float(run.outcome.end_time_s - raw["time"][0]) if n else 0.0,
+        "trim": s.trim.as_dict(),
+    }
+    if n < 2:
+        summary.update(min_altitude_ft=s.trim.altitude_ft)
+        return summary, raw
+    t = raw["time"]
+    cmd, out = raw["afc.cmd_directional_cmu"], raw["afc.cmu_directional"]
+    comp = raw["afc.compressor_on"]
+    plen = np.maximum(raw["afc.p_plenum_port_pa"], raw["afc.p_plenum_stbd_pa"])
+    on_total = merit.on_time(t, comp, float(t[0]), float(t[-1]))
+    north, east = state_ne(raw, s.frame)
+    summary.update(
+        compressor_on_time_s=on_total,
+        compressor_off_time_s=float(t[-1] - t[0]) - on_total,
+        compressor_energy_J=float(raw["afc.compressor_energy_j"][-1]),
+        overpressure_events=int(raw["afc.overpressure_count"][-1]),
+        max_plenum_psig=float(np.max((plen - raw["afc.p1_pa"]) * PA_TO_PSI)),
+        min_tank_psig=float(np.min((raw["afc.p_tank_pa"] - raw["afc.p1_pa"]) * PA_TO_PSI)),
+        min_altitude_ft=float(np.min(raw["h_sl"])),
+        max_abs_bank_deg=float(np.degrees(np.max(np.abs(raw["phi"])))),
+        max_airspeed_kts=float(np.max(raw["vt"]) * FPS_TO_MPS * MPS_TO_KT),
+        rise_time_s=None,
+        actuation_time_s=None,
+        duty_cycle=None,
+        total_cmu_s=None,
+        specific_cmu_per_J=None,
+        centerline_drift_m=None,
+    )
+    power = p.compressor.power_w
+    if run.maneuver.startswith("slalom"):
+        total = float(np.trapezoid(np.abs(out), t))
+        summary["total_cmu_s"] = total
+        summary["specific_cmu_per_J"] = total / (power * on_total) if on_total > 0 else None
+        start = _drift_window_start(t, comp, raw, p)
+        if start is not None and start < t[-1] - 2.0:
+            d, (n0, e0, bearing) = merit.centerline_drift(t, north, east, start)
+            samples = np.arange(start, t[-1] + 1e-9, merit.DRIFT_SAMPLE_PERIOD_S).size
+            summary.update(
+                centerline_drift_m=d,
+                centerline_mean_distance_m=d / samples,
+                centerline_start_s=start,
+                centerline={
+                    "north_m": n0,
+                    "east_m": e0,
+                    "bearing_deg": math.degrees(bearing) % 360.0,
+                },
+            )
+    elif np.any(cmd != 0.0):
+        m = merit.max_command_merit(t, cmd, out, comp, power)
+        summary.update(
+            rise_time_s=m.rise_time_s,
+            actuation_time_s=m.actuation_time_s,
+            total_cmu_s=m.total_cmu_s,
+            duty_cycle=m.duty_cycle,
+            specific_cmu_per_J=m.specific_cmu_per_J,
+            actuation_compressor_on_time_s=m.compressor_on_time_s,
+            actuation_periods=m.periods,
+        )
+    return summary, raw
+
+
+def _drift_window_start(
+    t: np.ndarray, comp: np.ndarray, raw: Mapping[str, np.ndarray], params: Any
+) -> float | None:
+    """The drift window opens when the compressor first switches on; with a failed
+    compressor, when the tank falls below the cut-in (when it would have switched on)."""
+    from jsbsim_bridge.units import PSI_TO_PA
+
+    on = np.flatnonzero(comp > 0.5)
+    if on.size:
+        return float(t[on[0]])
+    below = np.flatnonzero(raw["afc.p_tank_pa"] - raw["afc.p1_pa"] < params.cut_in_psig * PSI_TO_PA)
+    return float(t[below[0]]) if below.size else None
+
+
+def state_ne(raw: Mapping[str, np.ndarray], frame: LocalFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Local north and east [m] of the recorded track."""
+    lat0, lon0 = frame.origin_rad
+    dlon = (raw["lon"] - lon0 + math.pi) % (2 * math.pi) - math.pi
+    return (raw["lat"] - lat0) * frame.meridional_radius_m, dlon * frame.east_radius_m
+
+
+def write_afc_run(
+    run: AfcRun,
+    out_dir: Path,
+    *,
+    plot: bool = False,
+    decimate_hz: float | None = None,
+    extra: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Write ``history.csv`` and ``summary.json`` (and ``run.png`` with ``plot``).
+
+    Parameters
+    ----------
+    decimate_hz
+        Keep the history at this rate instead of every step (the figures of merit are
+        always computed from every step).
+    extra
+        More entries for the summary (e.g. the study's run specification).
+    """
+    out = prepare_output_dir(out_dir)
+    summary, raw = afc_run_summary(run)
+    if extra:
+        summary.update(extra)
+    n = len(raw["time"])
+    if plot and n > 1:
+        from jsbsim_bridge.plots import plot_afc_run
+
+        plot_afc_run(raw, summary, run.setup.frame, out / "run.png")
+    if n:
+        if decimate_hz:
+            step = max(1, round(1.0 / (decimate_hz * run.loop.dt)))
+            raw = {k: v[::step] for k, v in raw.items()}
+        cols = state_output_columns(run.setup.frame) + afc_output_columns()
+        write_history_csv(out / "history.csv", cols, raw)
     write_json(out / "summary.json", summary)
     return summary

@@ -1,0 +1,165 @@
+"""Step-cost benchmark: every figure measured side by side in one run.
+
+- ``bare_step_us``: one ``fdm.run()`` of the trimmed airframe, nothing else;
+- ``afc_step_us``: one ``AfcStepper.advance`` (all components, both sides) under a slalom
+  command, at the reference ambient and qbar;
+- ``lockstep_step_us``: one step of the full loop (state read, wind field evaluated and
+  written, autopilot flying a waypoint square, AFC, Cmu written, ``fdm.run()``, recording);
+- ``realtime_factor``: simulated seconds per wall-clock second of that loop;
+- ``study_wall_s``: wall time of ``afcsim study afc --jobs N`` into a temporary directory.
+
+Each per-step figure is the median of repeated blocks, the blocks of the different
+measurements interleaved (bare, AFC, lockstep, bare, ...) so that a change in the
+machine's load during the run affects them alike; the ratios are of medians.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from jsbsim_bridge.autopilot import Autopilot, Waypoint
+from jsbsim_bridge.flight import setup_trimmed
+from jsbsim_bridge.lockstep import Lockstep
+from jsbsim_bridge.units import FT_TO_M, KT_TO_MPS, PSF_TO_PA, RANKINE_TO_K
+
+BLOCK_STEPS = 6000
+"""Steps per timed block (50 s of flight)."""
+
+REPEATS = 5
+
+
+class UniformWind:
+    """A steady uniform wind, evaluated per step like any field (10 m/s towards 70 deg)."""
+
+    def __init__(self, speed_mps: float = 10.0, bearing_deg: float = 70.0) -> None:
+        b = math.radians(bearing_deg)
+        self.n, self.e = speed_mps * math.cos(b), speed_mps * math.sin(b)
+
+    def wind_ned(
+        self, north_m: float, east_m: float, alt_m: float, t: float
+    ) -> tuple[float, float, float]:
+        """The same wind everywhere."""
+        return self.n, self.e, 0.0
+
+
+def _time_bare(setup: Any, steps: int) -> float:
+    run = setup.fdm.run
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        run()
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def _time_afc(
+    stepper: Any, steps: int, dt: float, p1: float, t1: float, q: float, cmu_max: float
+) -> float:
+    advance = stepper.advance
+    cmds = [0.5 * cmu_max * math.cos(math.pi * k * dt / 12.5) for k in range(steps)]
+    t0 = time.perf_counter()
+    for c in cmds:
+        advance(c, p1, t1, q, dt)
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def _lockstep(setup: Any, afc: Any, signal_names: Any) -> Lockstep:
+    t = setup.trim
+    ap = Autopilot(
+        frame=setup.frame,
+        trim_elevator=0.0,
+        trim_throttle=t.throttle,
+        trim_theta=math.radians(t.pitch_deg),
+        airspeed_mps=t.airspeed_kts * KT_TO_MPS,
+        altitude_m=t.altitude_ft * FT_TO_M,
+    )
+    side = 2000.0
+    ap.set_waypoints(
+        [
+            Waypoint(north_m=n, east_m=e, alt_m=t.altitude_ft * FT_TO_M)
+            for n, e in ((side, 0.0), (side, side), (0.0, side), (0.0, 0.0))
+        ]
+    )
+    ap.loop_mission = True
+    return Lockstep(
+        setup.fdm,
+        setup.bound,
+        pilot=ap,
+        afc=afc,
+        afc_signal_names=signal_names,
+        wind=UniformWind(),
+        frame=setup.frame,
+    )
+
+
+def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
+    """Measure and return the benchmark figures (see the module docstring)."""
+    from systems.afc import SIGNAL_NAMES, AfcParams, AfcStepper
+    from systems.afc.reports import max_cmu
+
+    bare_setup = setup_trimmed()
+    loop_setup = setup_trimmed()
+    b = loop_setup.bound
+    p1, t1 = b.get("p_amb") * PSF_TO_PA, b.get("t_amb") * RANKINE_TO_K
+    q = loop_setup.trim.qbar_psf * PSF_TO_PA
+    params = AfcParams(metering="VAM", cut_in_psig=120.0)
+    cmu_max = max_cmu(params, q, p1, t1)
+    afc_alone = AfcStepper(params, p1_pa=p1, t1_k=t1)
+    afc_loop = AfcStepper(params, p1_pa=p1, t1_k=t1)
+    loop = _lockstep(loop_setup, afc_loop, SIGNAL_NAMES)
+    dt = bare_setup.fdm.get_delta_t()
+    bare, afc, lock = [], [], []
+    sim_s, wall_s = 0.0, 0.0
+    _time_bare(bare_setup, 600)  # warm-up
+    for _ in range(REPEATS):
+        bare.append(_time_bare(bare_setup, BLOCK_STEPS))
+        afc.append(_time_afc(afc_alone, BLOCK_STEPS, dt, p1, t1, q, cmu_max))
+        t0 = time.perf_counter()
+        out = loop.run(BLOCK_STEPS * dt)
+        wall = time.perf_counter() - t0
+        if out.status != "completed":
+            raise RuntimeError(f"benchmark flight ended early: {out.status} {out.cause}")
+        lock.append(wall / out.steps * 1e6)
+        sim_s += out.steps * dt
+        wall_s += wall
+    bare_us, afc_us, lock_us = (statistics.median(v) for v in (bare, afc, lock))
+    rep: dict[str, Any] = {
+        "bare_step_us": bare_us,
+        "afc_step_us": afc_us,
+        "afc_vs_bare": afc_us / bare_us,
+        "lockstep_step_us": lock_us,
+        "lockstep_vs_bare": lock_us / bare_us,
+        "realtime_factor": sim_s / wall_s,
+        "dt_s": dt,
+        "block_steps": BLOCK_STEPS,
+        "repeats": REPEATS,
+        "samples_us": {"bare": bare, "afc": afc, "lockstep": lock},
+    }
+    if quick:
+        rep["study_wall_s"] = None
+    else:
+        from jsbsim_bridge.study import Progress, afc_study_specs, run_specs
+
+        with tempfile.TemporaryDirectory() as tmp:
+            specs = afc_study_specs()
+            t0 = time.perf_counter()
+            with open(Path(tmp) / "progress.log", "w") as log:
+                run_specs(
+                    specs, Path(tmp) / "study", jobs=jobs, progress=lambda n: Progress(n, log)
+                )
+            from jsbsim_bridge.afc_report import write_report
+
+            summaries = [
+                __import__("json").loads(
+                    (Path(tmp) / "study" / "runs" / s.run_id / "summary.json").read_text()
+                )
+                for s in specs
+            ]
+            write_report(Path(tmp) / "study", specs, summaries)
+            rep["study_wall_s"] = time.perf_counter() - t0
+            rep["study_runs"] = len(specs)
+            rep["study_jobs"] = jobs
+    return rep
