@@ -1,0 +1,131 @@
+"""The lockstep loop: order of the step, determinism, guards, observers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from jsbsim_bridge.flight import setup_trimmed
+from jsbsim_bridge.lockstep import I_PHI, HoldTrim, Lockstep
+
+
+def _fly(seconds: float, **kw):
+    s = setup_trimmed()
+    loop = Lockstep(s.fdm, s.bound, pilot=HoldTrim(throttle=s.trim.throttle, **kw))
+    out = loop.run(seconds)
+    return s, loop, out
+
+
+def test_same_inputs_give_bit_identical_histories():
+    _, a, _ = _fly(10.0, roll_cmd=0.0)
+    _, b, _ = _fly(10.0, roll_cmd=0.0)
+    assert np.array_equal(a.recorder.array(), b.recorder.array())
+
+
+def test_a_property_written_before_run_acts_on_that_step():
+    """JSBSim integrates first: a Cmu written before run() changes that step's moment, and
+    the state (roll rate) only one step later."""
+    s = setup_trimmed()
+    b = s.bound
+    s.fdm.run()
+    p0 = b.get("p")
+    b.set("cmu_port", 0.02)
+    s.fdm.run()
+    l_on = b.get("l_aero")
+    p1 = b.get("p")
+    s.fdm.run()
+    p2 = b.get("p")
+    assert l_on > 100.0  # the moment is there in the step the input was written
+    assert abs(p1 - p0) < abs(p2 - p1)  # and the rate responds from the next step on
+
+
+def test_records_one_row_per_step_with_the_controls():
+    s, loop, out = _fly(2.0)
+    data = loop.recorder.array()
+    assert out.status == "completed"
+    assert data.shape == (240, len(loop.columns))
+    t = data[:, loop.columns.index("time")]
+    np.testing.assert_allclose(np.diff(t), loop.dt, rtol=1e-9)
+    assert np.all(data[:, loop.columns.index("throttle")] == pytest.approx(s.trim.throttle))
+
+
+class _NaNPilot:
+    writes_controls = True
+
+    def __init__(self, at: float) -> None:
+        self.at = at
+
+    def commands(self, t, x):
+        return 0.0, (math.nan if t >= self.at else 0.0), 0.0, 0.75
+
+
+def test_a_nan_stops_the_run_with_a_named_cause():
+    s = setup_trimmed()
+    loop = Lockstep(s.fdm, s.bound, pilot=_NaNPilot(1.0))
+    out = loop.run(10.0)
+    assert out.status == "diverged"
+    assert "non-finite" in out.cause
+    assert out.end_time_s < 2.0
+    # What was recorded before the failure is kept and finite.
+    assert len(loop.recorder) > 100
+    assert np.all(np.isfinite(loop.recorder.array()[:100]))
+
+
+class _DivePilot:
+    writes_controls = True
+
+    def commands(self, t, x):
+        return 0.0, 0.6, 0.0, 0.0  # nose down, engine idle
+
+
+def test_ground_contact_ends_the_run_with_status_ground():
+    s = setup_trimmed(altitude_ft=800.0)
+    out = Lockstep(s.fdm, s.bound, pilot=_DivePilot()).run(120.0)
+    assert out.status == "ground"
+    assert "ground contact" in out.cause
+    assert out.end_time_s < 120.0
+
+
+class _Counter:
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self.times: list[float] = []
+
+    def observe(self, t, x):
+        self.times.append(t)
+        assert math.isfinite(x[I_PHI])
+
+
+def test_observers_are_fed_at_their_own_rate():
+    s = setup_trimmed()
+    ten_hz, one_hz = _Counter(0.1), _Counter(1.0)
+    Lockstep(
+        s.fdm, s.bound, pilot=HoldTrim(throttle=s.trim.throttle), observers=[ten_hz, one_hz]
+    ).run(5.0)
+    assert len(ten_hz.times) == pytest.approx(50, abs=1)
+    assert len(one_hz.times) == 5
+    assert np.all(np.diff(ten_hz.times) == pytest.approx(0.1, abs=loop_dt()))
+
+
+def loop_dt() -> float:
+    return 1.0 / 120.0
+
+
+class _Wind:
+    def wind_ned(self, n, e, alt, t):
+        return 5.0, 0.0, 0.0  # 5 m/s towards north
+
+
+def test_a_wind_field_is_written_to_jsbsim_each_step():
+    s = setup_trimmed()
+    loop = Lockstep(
+        s.fdm, s.bound, pilot=HoldTrim(throttle=s.trim.throttle), wind=_Wind(), frame=s.frame
+    )
+    loop.run(1.0)
+    assert s.bound.get("wind_north") == pytest.approx(5.0 / 0.3048)
+    # A tail wind: the ground speed exceeds the airspeed by about the wind.
+    vn = s.bound.get("v_north") * 0.3048
+    vt = s.bound.get("vt") * 0.3048
+    assert vn - vt == pytest.approx(5.0, abs=0.5)
