@@ -6,7 +6,11 @@
 - ``lockstep_step_us``: one step of the full loop (state read, wind field evaluated and
   written, autopilot flying a waypoint square, AFC, Cmu written, ``fdm.run()``, recording);
 - ``realtime_factor``: simulated seconds per wall-clock second of that loop;
-- ``study_wall_s``: wall time of ``afcsim study afc --jobs N`` into a temporary directory.
+- ``study_wall_s``: wall time of ``afcsim study afc --jobs N`` into a temporary directory;
+- ``lockstep_breakdown_us``: where a lockstep step's time goes, from a separate pass with
+  each component wrapped in a timer (each wrapper adds about 0.1 us to its component):
+  JSBSim's ``run()`` inside the loop, the AFC step, the autopilot, the wind field, and the
+  rest (property reads and writes, recording, the loop itself).
 
 Each per-step figure is the median of repeated blocks, the blocks of the different
 measurements interleaved (bare, AFC, lockstep, bare, ...) so that a change in the
@@ -95,6 +99,66 @@ def _lockstep(setup: Any, afc: Any, signal_names: Any) -> Lockstep:
     )
 
 
+class _Timed:
+    """Wraps a callable and accumulates the time spent in it."""
+
+    def __init__(self, fn: Any) -> None:
+        self.fn, self.total = fn, 0.0
+
+    def __call__(self, *args: Any) -> Any:
+        t0 = time.perf_counter()
+        out = self.fn(*args)
+        self.total += time.perf_counter() - t0
+        return out
+
+
+def _breakdown(
+    setup: Any, params: Any, p1: float, t1: float, signal_names: Any, steps: int
+) -> dict[str, float]:
+    from systems.afc import AfcStepper
+
+    class TimedAfc(AfcStepper):
+        """The same stepper with its advance() timed (a subclass keeps access fast)."""
+
+        __slots__ = ("timed_total",)
+
+        def advance(self, *args: Any) -> Any:
+            t0 = time.perf_counter()
+            out = super().advance(*args)
+            self.timed_total += time.perf_counter() - t0
+            return out
+
+    afc = TimedAfc(params, p1_pa=p1, t1_k=t1)
+    afc.timed_total = 0.0
+    loop = _lockstep(setup, afc, signal_names)
+    run = _Timed(setup.fdm.run)
+    pilot = _Timed(loop.pilot.commands)
+    assert loop.wind is not None
+    wind = _Timed(loop.wind.wind_ned)
+
+    class Fdm:  # the executive with a timed run()
+        def __getattr__(self, name: str) -> Any:
+            return getattr(setup.fdm, name)
+
+    fdm = Fdm()
+    fdm.run = run  # type: ignore[attr-defined]
+    loop.fdm = fdm  # type: ignore[assignment]
+    loop.pilot.commands = pilot  # type: ignore[method-assign]
+    loop.wind.wind_ned = wind  # type: ignore[method-assign]
+    t0 = time.perf_counter()
+    out = loop.run(steps * loop.dt)
+    total = time.perf_counter() - t0
+    n = out.steps
+    parts = {
+        "jsbsim_run": run.total,
+        "afc": afc.timed_total,
+        "autopilot": pilot.total,
+        "wind": wind.total,
+    }
+    parts["rest"] = total - sum(parts.values())
+    return {k: v / n * 1e6 for k, v in parts.items()}
+
+
 def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
     """Measure and return the benchmark figures (see the module docstring)."""
     from systems.afc import SIGNAL_NAMES, AfcParams, AfcStepper
@@ -137,6 +201,9 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
         "block_steps": BLOCK_STEPS,
         "repeats": REPEATS,
         "samples_us": {"bare": bare, "afc": afc, "lockstep": lock},
+        "lockstep_breakdown_us": _breakdown(
+            setup_trimmed(), params, p1, t1, SIGNAL_NAMES, BLOCK_STEPS
+        ),
     }
     if quick:
         rep["study_wall_s"] = None

@@ -1,0 +1,79 @@
+"""The AFC commands of the installed afcsim: charge, afc-calibration, bench, study."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+AFCSIM = shutil.which("afcsim")
+
+
+def afcsim(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+    cmd = [AFCSIM, *args] if AFCSIM else [sys.executable, "-m", "jsbsim_bridge.cli", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+
+
+def test_charge_json_and_plot(tmp_path):
+    r = afcsim("charge", "--json", "--plot", str(tmp_path / "charge.png"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("time_s", "mdot_90psig_g_s", "eta_peak_pr", "final_head_temp_K"):
+        assert key in out
+    assert out["eta_peak_pr"] == pytest.approx(0.1462 / (2 * 0.0093), rel=1e-6)
+    assert 300.0 < out["time_s"] < 600.0
+    assert (tmp_path / "charge.png").stat().st_size > 10_000
+
+
+def test_afc_calibration_json():
+    r = afcsim("afc-calibration", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["cmu_max"] == pytest.approx(0.05, rel=0.10)
+    assert out["cmu_compressor_sustained"] == pytest.approx(0.0075, rel=0.20)
+    assert set(out["max_roll_hold_s"]) == {"SVM", "EAM", "VAM"}
+    assert all(10.0 <= v <= 100.0 for v in out["max_roll_hold_s"].values())
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (("charge", "--tank-ft3", "-1"), ("tank_ft3",)),
+        (("charge", "--tank-ft3", "0"), ("tank_ft3",)),
+        (("charge", "--to-psig", "250"), ("to_psig", "relief")),
+        (("charge", "--cut-in", "190"), ("cut_in",)),
+        (("charge", "--to-psig", "nan"), ("to-psig", "finite")),
+        (("study", "survey", "--out", "x"), ("survey", "afc")),
+    ],
+)
+def test_afc_commands_bad_input(args, words, tmp_path):
+    args = tuple(str(tmp_path / a) if a == "x" else a for a in args)
+    r = afcsim(*args)
+    assert r.returncode == 2, r
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def test_bench_quick_prints_the_figures():
+    r = afcsim("bench", "--json", "--quick")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in (
+        "bare_step_us",
+        "afc_step_us",
+        "afc_vs_bare",
+        "lockstep_step_us",
+        "lockstep_vs_bare",
+        "realtime_factor",
+        "study_wall_s",
+        "lockstep_breakdown_us",
+    ):
+        assert key in out
+    assert out["afc_vs_bare"] == pytest.approx(out["afc_step_us"] / out["bare_step_us"])
+    assert out["lockstep_vs_bare"] > 1.0  # it includes a JSBSim step
+    assert out["study_wall_s"] is None
