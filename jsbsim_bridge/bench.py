@@ -121,6 +121,7 @@ def _breakdown(
         """The same stepper with its advance() timed (a subclass keeps access fast)."""
 
         __slots__ = ("timed_total",)
+        timed_total: float
 
         def advance(self, *args: Any) -> Any:
             t0 = time.perf_counter()
@@ -143,8 +144,8 @@ def _breakdown(
     fdm = Fdm()
     fdm.run = run  # type: ignore[attr-defined]
     loop.fdm = fdm  # type: ignore[assignment]
-    loop.pilot.commands = pilot  # type: ignore[method-assign]
-    loop.wind.wind_ned = wind  # type: ignore[method-assign]
+    loop.pilot.commands = pilot  # type: ignore[method-assign, assignment]
+    loop.wind.wind_ned = wind  # type: ignore[method-assign, assignment]
     t0 = time.perf_counter()
     out = loop.run(steps * loop.dt)
     total = time.perf_counter() - t0
