@@ -343,6 +343,11 @@ def _write_markdown(
         "",
         "## Slaloms",
         "",
+        "The centerline drift d sums the 1 Hz samples' distances to the fitted centerline",
+        "from the compressor's first switch-on to the end, so a run whose compressor starts",
+        "early (a high cut-in) sums over a longer window; the mean distance compares runs",
+        "of different windows.",
+        "",
         "| maneuver | metering | cut-in [psig] | centerline drift d [m] | mean distance [m] "
         "| total Cmu [s] | specific Cmu [1/J] | compressor on [s] | overpressures "
         "| min altitude [ft] | status |",
