@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from jsbsim_bridge.lockstep import (
     I_BETA,
@@ -48,7 +49,7 @@ from jsbsim_bridge.lockstep import (
     I_VN,
     I_VT,
 )
-from jsbsim_bridge.units import FT_TO_M
+from jsbsim_bridge.units import FT_TO_M, KT_TO_MPS
 from systems.frames import LocalFrame
 
 G0 = 9.80665
@@ -238,3 +239,17 @@ class Autopilot:
         bank = math.atan(a_cmd / G0)
         lim = self.gains.bank_limit
         return max(min(bank, lim), -lim), wp.alt_m
+
+
+def autopilot_at_trim(setup: Any, **kw: Any) -> Autopilot:
+    """An autopilot holding the trimmed condition of ``setup`` (a ``flight.Setup``)."""
+    t = setup.trim
+    return Autopilot(
+        frame=setup.frame,
+        trim_elevator=0.0,
+        trim_throttle=t.throttle,
+        trim_theta=math.radians(t.pitch_deg),
+        airspeed_mps=t.airspeed_kts * KT_TO_MPS,
+        altitude_m=t.altitude_ft * FT_TO_M,
+        **kw,
+    )

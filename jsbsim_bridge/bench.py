@@ -26,10 +26,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from jsbsim_bridge.autopilot import Autopilot, Waypoint
+from jsbsim_bridge.autopilot import Waypoint, autopilot_at_trim
 from jsbsim_bridge.flight import setup_trimmed
 from jsbsim_bridge.lockstep import Lockstep
-from jsbsim_bridge.units import FT_TO_M, KT_TO_MPS, PSF_TO_PA, RANKINE_TO_K
+from jsbsim_bridge.units import FT_TO_M, PSF_TO_PA, RANKINE_TO_K
 
 BLOCK_STEPS = 6000
 """Steps per timed block (50 s of flight)."""
@@ -72,14 +72,7 @@ def _time_afc(
 
 def _lockstep(setup: Any, afc: Any, signal_names: Any) -> Lockstep:
     t = setup.trim
-    ap = Autopilot(
-        frame=setup.frame,
-        trim_elevator=0.0,
-        trim_throttle=t.throttle,
-        trim_theta=math.radians(t.pitch_deg),
-        airspeed_mps=t.airspeed_kts * KT_TO_MPS,
-        altitude_m=t.altitude_ft * FT_TO_M,
-    )
+    ap = autopilot_at_trim(setup)
     side = 2000.0
     ap.set_waypoints(
         [

@@ -56,6 +56,16 @@ def _int(lo: int, hi: int) -> Callable[[str], int]:
     return parse
 
 
+def _emit(payload: dict[str, Any], *, as_json: bool) -> None:
+    """Print a report: one JSON object, or aligned ``key: value`` lines."""
+    if as_json:
+        _print_json(payload)
+        return
+    width = max((len(k) for k in payload), default=0)
+    for key, value in payload.items():
+        print(f"{key:>{width}}: {value}")
+
+
 def _print_json(payload: dict[str, Any]) -> None:
     from jsbsim_bridge.recorder import _jsonable
 
@@ -102,11 +112,7 @@ def cmd_trim(args: argparse.Namespace) -> int:
             "vdot_ft_s2": t.vdot_ft_s2,
         },
     }
-    if args.json:
-        _print_json(payload)
-    else:
-        for key, value in payload.items():
-            print(f"{key:>20}: {value}")
+    _emit(payload, as_json=args.json)
     return 0
 
 
@@ -193,11 +199,7 @@ def cmd_charge(args: argparse.Namespace) -> int:
         plot_charge(rep, args.plot)
     series = {k: v for k, v in rep.items() if isinstance(v, list)}
     scalars = {k: v for k, v in rep.items() if k not in series}
-    if args.json:
-        _print_json(scalars)
-    else:
-        for key, value in scalars.items():
-            print(f"{key:>24}: {value}")
+    _emit(scalars, as_json=args.json)
     return 0
 
 
@@ -209,11 +211,7 @@ def cmd_afc_calibration(args: argparse.Namespace) -> int:
         rep = calibration_report()
     except ValueError as exc:
         raise AfcsimError(str(exc)) from None
-    if args.json:
-        _print_json(rep)
-    else:
-        for key, value in rep.items():
-            print(f"{key:>28}: {value}")
+    _emit(rep, as_json=args.json)
     return 0
 
 
@@ -222,11 +220,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from jsbsim_bridge.bench import run_bench
 
     rep = run_bench(quick=args.quick, jobs=args.jobs)
-    if args.json:
-        _print_json(rep)
-    else:
-        for key, value in rep.items():
-            print(f"{key:>20}: {value}")
+    _emit(rep, as_json=args.json)
     return 0
 
 

@@ -7,22 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from jsbsim_bridge.autopilot import Autopilot, Waypoint
+from jsbsim_bridge.autopilot import Waypoint, autopilot_at_trim
 from jsbsim_bridge.flight import setup_trimmed, state_ne
 from jsbsim_bridge.lockstep import Lockstep
-from jsbsim_bridge.units import FT_TO_M, KT_TO_MPS
+from jsbsim_bridge.units import FT_TO_M
 
 
 def _autopilot(s):
-    t = s.trim
-    return Autopilot(
-        frame=s.frame,
-        trim_elevator=0.0,
-        trim_throttle=t.throttle,
-        trim_theta=math.radians(t.pitch_deg),
-        airspeed_mps=t.airspeed_kts * KT_TO_MPS,
-        altitude_m=t.altitude_ft * FT_TO_M,
-    )
+    return autopilot_at_trim(s)
 
 
 def _afc(s):

@@ -4,29 +4,12 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 
 import pytest
+from cli_helpers import afcsim as run
+from cli_helpers import assert_one_line_error
 
 import aircraft
-
-AFCSIM = shutil.which("afcsim")
-
-
-def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    cmd = [AFCSIM, *args] if AFCSIM else [sys.executable, "-m", "jsbsim_bridge.cli", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
-
-
-def assert_one_line_error(result: subprocess.CompletedProcess[str], *words: str) -> None:
-    assert result.returncode == 2, result
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    assert lines[0].startswith("afcsim")
-    for w in words:
-        assert w in lines[0], lines[0]
 
 
 def test_trim_json_has_the_documented_keys():

@@ -3,18 +3,9 @@
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
-import sys
 
 import pytest
-
-AFCSIM = shutil.which("afcsim")
-
-
-def afcsim(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:
-    cmd = [AFCSIM, *args] if AFCSIM else [sys.executable, "-m", "jsbsim_bridge.cli", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+from cli_helpers import afcsim, assert_one_line_error
 
 
 def test_charge_json_and_plot(tmp_path):
@@ -51,12 +42,7 @@ def test_afc_calibration_json():
 )
 def test_afc_commands_bad_input(args, words, tmp_path):
     args = tuple(str(tmp_path / a) if a == "x" else a for a in args)
-    r = afcsim(*args)
-    assert r.returncode == 2, r
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
+    assert_one_line_error(afcsim(*args), *words)
 
 
 def test_bench_quick_prints_the_figures():

@@ -3,23 +3,17 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from cli_helpers import afcsim
+from cli_helpers import assert_one_line_error as _one_line_error
 
 import aircraft
 from jsbsim_bridge.flight import MANEUVERS, fly_script, resolve_script, write_afc_run
 from jsbsim_bridge.recorder import read_history_csv
-
-AFCSIM = shutil.which("afcsim")
-
-
-def afcsim(*args: str) -> subprocess.CompletedProcess[str]:
-    cmd = [AFCSIM, *args] if AFCSIM else [sys.executable, "-m", "jsbsim_bridge.cli", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
 
 
 @pytest.mark.parametrize("name", sorted(MANEUVERS))
@@ -156,14 +150,6 @@ def test_an_edited_copy_of_a_script_runs(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["maneuver"] == "my_slalom"
     assert summary["duration_s"] == pytest.approx(20.0, abs=0.05)
-
-
-def _one_line_error(r, *words):
-    assert r.returncode == 2, (r.stdout, r.stderr)
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
 
 
 @pytest.mark.parametrize(
