@@ -296,9 +296,9 @@ def afc_output_columns() -> list[OutputColumn]:
         return lambda raw: raw[key]
 
     return [
-        ("cmu_cmd_directional", same("afc.cmd_directional_cmu")),
-        ("cmu_cmd_port", same("afc.cmd_cmu_port")),
-        ("cmu_cmd_stbd", same("afc.cmd_cmu_stbd")),
+        ("cmu_cmd_directional", same("roll_cmd")),
+        ("cmu_cmd_port", lambda raw: np.maximum(raw["roll_cmd"], 0.0)),
+        ("cmu_cmd_stbd", lambda raw: np.maximum(-raw["roll_cmd"], 0.0)),
         ("cmu_port", same("afc.cmu_port")),
         ("cmu_stbd", same("afc.cmu_stbd")),
         ("cmu_directional", same("afc.cmu_directional")),
@@ -343,7 +343,9 @@ def afc_run_summary(run: AfcRun) -> tuple[dict[str, Any], dict[str, np.ndarray]]
         summary.update(min_altitude_ft=s.trim.altitude_ft)
         return summary, raw
     t = raw["time"]
-    cmd, out = raw["afc.cmd_directional_cmu"], raw["afc.cmu_directional"]
+    afc = run.loop.afc
+    assert afc is not None
+    cmd, out = raw["roll_cmd"], raw["afc.cmu_directional"]
     comp = raw["afc.compressor_on"]
     plen = np.maximum(raw["afc.p_plenum_port_pa"], raw["afc.p_plenum_stbd_pa"])
     on_total = merit.on_time(t, comp, float(t[0]), float(t[-1]))
@@ -351,8 +353,10 @@ def afc_run_summary(run: AfcRun) -> tuple[dict[str, Any], dict[str, np.ndarray]]
     summary.update(
         compressor_on_time_s=on_total,
         compressor_off_time_s=float(t[-1] - t[0]) - on_total,
-        compressor_energy_J=float(raw["afc.compressor_energy_j"][-1]),
-        overpressure_events=int(raw["afc.overpressure_count"][-1]),
+        compressor_energy_J=float(afc.compressor_energy_j),
+        overpressure_events=int(afc.overpressure_count),
+        overpressure_times_s=[float(v) for v in afc.overpressure_times_s],
+        overpressure_sides=list(afc.overpressure_sides),
         max_plenum_psig=float(np.max((plen - raw["afc.p1_pa"]) * PA_TO_PSI)),
         min_tank_psig=float(np.min((raw["afc.p_tank_pa"] - raw["afc.p1_pa"]) * PA_TO_PSI)),
         min_altitude_ft=float(np.min(raw["h_sl"])),

@@ -10,6 +10,9 @@ One step, in the order of ARCHITECTURE.md:
 5. ``fdm.run()``;
 6. record the step; notify observers at their own rate.
 
+A recorded row holds the state at its time t (the aircraft's and the pneumatics') and the
+inputs applied over [t, t + dt]; the response to a row's command appears from the next row.
+
 Quantities stay in JSBSim's units inside the loop (no conversion on the hot path) except
 for the values handed to the SI models, which are converted with the factors of
 :mod:`jsbsim_bridge.units`. The recorded raw columns are converted once when written.
@@ -124,6 +127,10 @@ class Afc(Protocol):
     compressor_on: bool
     p_tank_pa: float
     p1_pa: float
+    compressor_energy_j: float
+    overpressure_count: int
+    overpressure_times_s: list[float]
+    overpressure_sides: list[str]
 
     def advance(
         self, cmd_directional_cmu: float, p1_pa: float, t1_k: float, qbar_pa: float, dt_s: float
@@ -314,6 +321,8 @@ class Lockstep:
                     if (get_failed() > 0.5) is not prop_failed:
                         prop_failed = not prop_failed
                         afc.set_compressor_failed(prop_failed)
+                    # The row holds the state at t: the AFC's too, before it advances.
+                    append((t, *x, roll, elev, rud, thr, *afc_signals()))
                     cp, cs = afc.advance(
                         roll,
                         x[I_PAMB] * PSF_TO_PA,
@@ -325,7 +334,6 @@ class Lockstep:
                     set_cs(cs)
                     set_tank((afc.p_tank_pa - afc.p1_pa) * PA_TO_PSI)
                     set_comp(1.0 if afc.compressor_on else 0.0)
-                    append((t, *x, roll, elev, rud, thr, *afc_signals()))
                 else:
                     append((t, *x, roll, elev, rud, thr))
                 if observers:

@@ -33,7 +33,7 @@ def plot_afc_run(
     t = raw["time"]
     fig, ax = plt.subplots(2, 2, figsize=(12, 8))
     a = ax[0, 0]
-    a.plot(t, raw["afc.cmd_directional_cmu"], "k--", lw=1, label="command")
+    a.plot(t, raw["roll_cmd"], "k--", lw=1, label="command")
     a.plot(t, raw["afc.cmu_directional"], lw=1.5, label="output")
     a.set(xlabel="time [s]", ylabel="directional Cmu [-]", title="AFC roll command and output")
     a.legend(loc="best")
