@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import jsbsim
@@ -175,7 +175,6 @@ class RunOutcome:
     end_time_s: float
     steps: int
     cause: str = ""
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class Lockstep:
