@@ -1,4 +1,5 @@
-"""Running the installed ``afcsim`` command in tests, and checking its one-line errors."""
+"""Shared test helpers: the installed ``afcsim`` command, its one-line errors, and the
+summary keys the issues require."""
 
 from __future__ import annotations
 
@@ -7,6 +8,24 @@ import subprocess
 import sys
 
 AFCSIM = shutil.which("afcsim")
+
+SUMMARY_KEYS = (
+    "status",
+    "metering",
+    "cut_in_psig",
+    "maneuver",
+    "rise_time_s",
+    "actuation_time_s",
+    "duty_cycle",
+    "total_cmu_s",
+    "specific_cmu_per_J",
+    "compressor_on_time_s",
+    "centerline_drift_m",
+    "overpressure_events",
+    "max_plenum_psig",
+    "min_altitude_ft",
+)
+"""The run-summary keys issue 4 asks for, stated here independently of the code."""
 
 
 def afcsim(*args: str, timeout: float = 600) -> subprocess.CompletedProcess[str]:

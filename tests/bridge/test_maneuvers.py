@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from cli_helpers import afcsim
+from cli_helpers import SUMMARY_KEYS, afcsim
 from cli_helpers import assert_one_line_error as _one_line_error
 
 import aircraft
@@ -70,22 +70,7 @@ def test_max_roll_writes_history_and_figures_of_merit(tmp_path):
     run = fly_script(script, maneuver=name, metering="VAM", cut_in_psig=120.0)
     summary = write_afc_run(run, tmp_path, plot=True)
     assert summary["status"] == "completed"
-    for key in (
-        "status",
-        "metering",
-        "cut_in_psig",
-        "maneuver",
-        "rise_time_s",
-        "actuation_time_s",
-        "duty_cycle",
-        "total_cmu_s",
-        "specific_cmu_per_J",
-        "compressor_on_time_s",
-        "centerline_drift_m",
-        "overpressure_events",
-        "max_plenum_psig",
-        "min_altitude_ft",
-    ):
+    for key in SUMMARY_KEYS:
         assert key in summary, key
     assert 0.0 < summary["rise_time_s"] < 1.0
     assert summary["actuation_time_s"] > 10.0

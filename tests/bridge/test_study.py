@@ -6,6 +6,7 @@ import concurrent.futures as cf
 import json
 
 import pytest
+from cli_helpers import SUMMARY_KEYS
 
 from jsbsim_bridge import study
 from jsbsim_bridge.study import RunSpec, afc_study_specs, execute_run, run_specs
@@ -75,22 +76,7 @@ def test_the_report_tables_and_figures(two_runs):
     out, specs, summaries = two_runs
     figs = write_report(out, specs, summaries)
     header = (out / "summary.csv").read_text().splitlines()[0].split(",")
-    for key in (
-        "status",
-        "metering",
-        "cut_in_psig",
-        "maneuver",
-        "rise_time_s",
-        "actuation_time_s",
-        "duty_cycle",
-        "total_cmu_s",
-        "specific_cmu_per_J",
-        "compressor_on_time_s",
-        "centerline_drift_m",
-        "overpressure_events",
-        "max_plenum_psig",
-        "min_altitude_ft",
-    ):
+    for key in SUMMARY_KEYS:
         assert key in header
     for path in figs.values():
         assert path.stat().st_size > 5_000
