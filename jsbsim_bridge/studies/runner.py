@@ -29,6 +29,7 @@ import concurrent.futures as cf
 import contextlib
 import dataclasses
 import json
+import os
 import shutil
 import signal
 import sys
@@ -217,44 +218,61 @@ def _run_one(
 
 
 class Progress:
-    """A one-line progress bar on a stream (a plain line per run when not a tty)."""
+    """The progress of a study on a stream, by tqdm: runs done, rate, remaining time.
+
+    On a terminal, tqdm's bar with the last run's label; elsewhere (a log file, a pipe,
+    CI) one plain line per run with the same figures, never a carriage return.
+    """
+
+    LINE = "{n_fmt}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}]"
+    """The figures of a line: runs done of total, elapsed<remaining time, rate."""
 
     def __init__(self, total: int, stream: TextIO | None = None) -> None:
+        from tqdm import tqdm
+
         self.total, self.done = total, 0
         self.stream = sys.stderr if stream is None else stream
-        self.start = time.perf_counter()
         self.tty = self.stream.isatty()
+        self.start = time.perf_counter()
+        try:  # a terminal that does not know its width (0) would get an empty bar
+            width = os.get_terminal_size(self.stream.fileno()).columns
+        except (AttributeError, OSError, ValueError):
+            width = 0
+        self.bar = tqdm(
+            total=total,
+            file=self.stream,
+            unit="run",
+            dynamic_ncols=width > 0,
+            ncols=None if width > 0 else 100,
+            smoothing=0,  # runs of one study take alike: the mean rate since the start
+            disable=not (self.tty and total),
+        )
 
     def note(self, text: str) -> None:
-        """A line of its own (the bar, if any, is redrawn by the next update)."""
-        if self.tty and self.done:
-            self.stream.write("\n")
-        self.stream.write(text + "\n")
-        self.stream.flush()
+        """A line of its own (above the bar, if any)."""
+        if self.bar.disable:
+            self.stream.write(text + "\n")
+            self.stream.flush()
+        else:
+            self.bar.write(text, file=self.stream)
 
     def update(self, label: str) -> None:
         """One more run ended."""
         self.done += 1
-        width = 30
-        filled = int(width * self.done / max(self.total, 1))
+        if not self.bar.disable:
+            self.bar.set_postfix_str(label, refresh=False)
+            self.bar.update()
+            return
+        from tqdm import tqdm
+
         elapsed = time.perf_counter() - self.start
-        line = (
-            f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-            f"{elapsed:5.0f} s  {label}"
-        )
-        if self.tty:
-            self.stream.write("\r" + line[:110].ljust(110))
-            if self.done == self.total:
-                self.stream.write("\n")
-        else:
-            self.stream.write(line + "\n")
+        line = tqdm.format_meter(self.done, self.total, elapsed, unit="run", bar_format=self.LINE)
+        self.stream.write(f"{line}  {label}\n")
         self.stream.flush()
 
     def close(self) -> None:
-        """End the bar's line (after an interruption)."""
-        if self.tty and 0 < self.done < self.total:
-            self.stream.write("\n")
-            self.stream.flush()
+        """End the bar (also after an interruption)."""
+        self.bar.close()
 
 
 def run_study(

@@ -8,7 +8,9 @@ through the installed command in ``test_study.py``.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import io
 import json
+import re
 import time
 
 from cli_helpers import FakeSpec, fake_execute
@@ -16,6 +18,7 @@ from cli_helpers import FakeSpec, fake_execute
 from jsbsim_bridge.studies.runner import (
     RUNS,
     STOP_FILE,
+    Progress,
     _ignore_sigint,
     _run_one,
     read_finished,
@@ -136,3 +139,29 @@ def test_run_functions_and_specs_cross_process_boundaries(tmp_path):
         result = run_study([spec], tmp_path, execute=fake_execute, executor=pool, progress=_Quiet)
     assert result.results[0].state == "finished"
     assert pickle.loads(pickle.dumps(result)) == result
+
+
+class _Stream(io.StringIO):
+    def __init__(self, tty):
+        super().__init__()
+        self.tty = tty
+
+    def isatty(self):
+        return self.tty
+
+
+def test_the_progress_shows_rate_and_remaining_time_on_a_terminal_and_in_a_log():
+    for tty in (False, True):
+        stream = _Stream(tty)
+        bar = Progress(3, stream)
+        bar.note("3 of 6 runs kept from before; flying 3")
+        for i in range(3):
+            bar.update(f"run{i} finished")
+        bar.close()
+        text = stream.getvalue()
+        assert "3 of 6 runs kept from before; flying 3\n" in text
+        assert "run2 finished" in text and re.search(r"3/3 \[\d\d:\d\d<00:00, +[\d.]+", text)
+        assert ("\r" in text) == tty
+        if not tty:
+            lines = text.splitlines()
+            assert len(lines) == 4 and re.match(r"1/3 \[00:00<", lines[1]), lines
