@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -27,7 +29,9 @@ STUDIES: dict[str, tuple[str, str, str]] = {
     ),
 }
 """Each study: its module (which has ``STUDY_FILES``), its run function
-``run(out, *, jobs, verbose) -> StudyResult`` and what it covers."""
+``run(out, *, jobs, executor, verbose) -> StudyResult`` and what it covers."""
+
+DEFAULT_JOBS = 2
 
 
 def add_study(sub: Any) -> None:
@@ -46,10 +50,41 @@ def add_study(sub: Any) -> None:
         help="output folder; run again to resume (finished runs are kept)",
     )
     p.add_argument(
-        "--jobs", type=integer(1, 64), default=2, metavar="N", help="parallel processes (default 2)"
+        "--jobs",
+        type=integer(1, 64),
+        metavar="N",
+        help=f"parallel local processes (default {DEFAULT_JOBS})",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="fly the runs on the Dask cluster whose scheduler is at ADDRESS, e.g. "
+        "tcp://10.0.0.5:8786 (default: $DASK_SCHEDULER_ADDRESS if set; needs "
+        '"afcsim[dask]", and the output folder on a file system the workers share)',
     )
     p.add_argument("--verbose", action="store_true", help="let JSBSim print its output")
     p.set_defaults(func=cmd_study)
+
+
+def _scheduler(args: argparse.Namespace) -> tuple[str, str] | None:
+    """The Dask scheduler's address and where it came from, or None: local processes."""
+    from jsbsim_bridge.studies.cluster import SCHEDULER_ENV
+
+    if args.scheduler is not None:
+        if not args.scheduler.strip():
+            raise AfcsimError("--scheduler needs an address, e.g. tcp://10.0.0.5:8786")
+        found = (args.scheduler.strip(), "--scheduler")
+    elif os.environ.get(SCHEDULER_ENV, "").strip():
+        found = (os.environ[SCHEDULER_ENV].strip(), SCHEDULER_ENV)
+    else:
+        return None
+    if args.jobs is not None:
+        raise AfcsimError(
+            f"--jobs sets the local processes, but {found[1]} sends the runs to the Dask "
+            f"cluster at {found[0]}: its workers set the parallelism"
+            + (f"; unset {SCHEDULER_ENV} to fly locally" if found[1] == SCHEDULER_ENV else "")
+        )
+    return found
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -62,8 +97,18 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     module_name, run_name, _ = STUDIES[args.kind]
     module = importlib.import_module(module_name)
-    with claim_folder(args.out, owned=module.STUDY_FILES) as out:
-        result = getattr(module, run_name)(out, jobs=args.jobs, verbose=args.verbose)
+    scheduler = _scheduler(args)
+    with contextlib.ExitStack() as stack:
+        executor = None
+        if scheduler is not None:
+            from jsbsim_bridge.studies.cluster import cluster_executor
+
+            address, source = scheduler
+            executor = stack.enter_context(cluster_executor(address, source=source))
+        out = stack.enter_context(claim_folder(args.out, owned=module.STUDY_FILES))
+        result = getattr(module, run_name)(
+            out, jobs=args.jobs or DEFAULT_JOBS, executor=executor, verbose=args.verbose
+        )
     total = len(result.results)
     done = total - len(result.missing)
     if result.interrupted:
