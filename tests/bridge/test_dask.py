@@ -1,9 +1,9 @@
 """Studies on a real Dask cluster: a ``distributed.LocalCluster`` of two worker processes
 (one thread each) that the tests start, against the local processes.
 
-The same runs of the AFC and the survey studies flown both ways write the same files bit
-for bit; a worker killed mid-run loses only its run (flown again, or reported failed with
-nothing of it left); and, through the installed command: ``--scheduler`` and
+The same runs of each study (AFC, survey, planners) flown both ways write the same files
+bit for bit; a worker killed mid-run loses only its run (flown again, or reported failed
+with nothing of it left); and, through the installed command: ``--scheduler`` and
 ``DASK_SCHEDULER_ADDRESS``, Ctrl-C on a cluster, Dask missing, a scheduler not there.
 """
 
@@ -24,7 +24,14 @@ import pytest
 from cli_helpers import afcsim, afcsim_started, assert_one_line_error
 from distributed import Client, LocalCluster
 
-from jsbsim_bridge.studies import afc, afc_report, survey, survey_report
+from jsbsim_bridge.studies import (
+    afc,
+    afc_report,
+    planners,
+    planners_report,
+    survey,
+    survey_report,
+)
 from jsbsim_bridge.studies.runner import RUNS, STOP_FILE, read_finished, run_study, spec_record
 
 AFC_SPECS = [
@@ -43,9 +50,35 @@ SURVEY_SPECS = [
         field="embedded", path="slalom", agents=1, standoff_m=2500.0, measurement="ideal"
     ),
 ]
+PLANNER_SPECS = [
+    planners.PlannerRunSpec(
+        field="isolated",
+        planner="info-relative",
+        heading_limit_deg=30.0,
+        start_distance_m=2500.0,
+        measurement="noisy",
+        seed=2,
+    ),
+    planners.PlannerRunSpec(
+        field="embedded",
+        planner="fisher",
+        heading_limit_deg=None,
+        start_distance_m=1000.0,
+        measurement="ideal",
+    ),
+    planners.PlannerRunSpec(
+        field="embedded",
+        planner="loiter-offset",
+        heading_limit_deg=None,
+        start_distance_m=5000.0,
+        measurement="noisy",
+        seed=3,
+    ),
+]
 STUDIES = {
     "afc": (AFC_SPECS, afc.execute_run, afc_report.write_report),
     "survey": (SURVEY_SPECS, survey.execute_run, survey_report.write_report),
+    "planners": (PLANNER_SPECS, planners.execute_run, planners_report.write_report),
 }
 WAIT_S = 120.0
 """Bound on every wait of these tests [s]."""
@@ -65,6 +98,7 @@ def cluster():
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            worker_dashboard_address=None,
             silence_logs=logging.CRITICAL,
         ) as cl,
         Client(cl, set_as_default=False) as client,
@@ -93,12 +127,47 @@ def _files(folder):
     return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
 
 
-def _assert_same_runs(a, b, run_ids):
+CLOCKED = "decision_ms"
+"""The planners record how long each decision took on the computer that flew it
+(``decision_ms``, ``mean_decision_ms``, ...): wall-clock figures, different between any
+two runs anywhere, which the comparison leaves out (and nothing else)."""
+
+
+def _unclocked(name, content):
+    """A file's content without the wall-clock fields (JSON keys, CSV columns)."""
+    if name.endswith(".json"):
+
+        def drop(x):
+            if isinstance(x, dict):
+                return {k: drop(v) for k, v in x.items() if not k.endswith(CLOCKED)}
+            return [drop(v) for v in x] if isinstance(x, list) else x
+
+        return json.dumps(drop(json.loads(content))).encode()
+    if name.endswith(".csv"):
+        rows = [line.split(",") for line in content.decode().splitlines()]
+        keep = [i for i, col in enumerate(rows[0]) if not col.endswith(CLOCKED)]
+        return "\n".join(",".join(r[i] for i in keep) for r in rows).encode()
+    return content
+
+
+def _assert_same_runs(a, b, run_ids, *, clocked=False):
+    """The runs' files are the same bit for bit (``clocked``: but for the wall-clock
+    fields)."""
+    same = _unclocked if clocked else (lambda name, content: content)
     for run_id in run_ids:
         mine, theirs = _files(a / RUNS / run_id), _files(b / RUNS / run_id)
         assert sorted(mine) == sorted(theirs), run_id
         assert "summary.json" in mine and "history.csv" in mine, run_id
-        assert [n for n in mine if mine[n] != theirs[n]] == [], run_id
+        differ = [n for n in mine if same(n, mine[n]) != same(n, theirs[n])]
+        assert differ == [], run_id
+
+
+def _assert_same_table(a, b, *, clocked=False):
+    mine, theirs = (a / "summary.csv").read_bytes(), (b / "summary.csv").read_bytes()
+    if clocked:
+        assert CLOCKED in mine.decode().splitlines()[0]  # the comparison leaves it out
+        mine, theirs = _unclocked(".csv", mine), _unclocked(".csv", theirs)
+    assert mine == theirs
 
 
 @pytest.mark.parametrize("kind", list(STUDIES))
@@ -108,8 +177,9 @@ def test_a_study_on_the_cluster_writes_the_local_files_bit_for_bit(cluster, loca
     result = _fly(kind, out, executor=client.get_executor())
     assert [r.state for r in result.results] == ["finished"] * 3
     specs = STUDIES[kind][0]
-    _assert_same_runs(out, local / kind, [s.run_id for s in specs])
-    assert (out / "summary.csv").read_bytes() == (local / kind / "summary.csv").read_bytes()
+    clocked = kind == "planners"
+    _assert_same_runs(out, local / kind, [s.run_id for s in specs], clocked=clocked)
+    _assert_same_table(out, local / kind, clocked=clocked)
     assert sorted(p.name for p in (out / RUNS).iterdir()) == sorted(s.run_id for s in specs)
     assert not (out / STOP_FILE).exists()
 
