@@ -104,7 +104,9 @@ def cmd_study(args: argparse.Namespace) -> int:
             from jsbsim_bridge.studies.cluster import cluster_executor
 
             address, source = scheduler
-            executor = stack.enter_context(cluster_executor(address, source=source))
+            executor = stack.enter_context(
+                cluster_executor(address, source=source, quiet=not args.verbose)
+            )
         out = stack.enter_context(claim_folder(args.out, owned=module.STUDY_FILES))
         result = getattr(module, run_name)(
             out, jobs=args.jobs or DEFAULT_JOBS, executor=executor, verbose=args.verbose

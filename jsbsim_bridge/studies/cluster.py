@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures as cf
 import contextlib
+import logging
 import socket
 import sys
 from collections.abc import Iterator
@@ -44,7 +45,11 @@ def installed_version() -> str:
 
 @contextlib.contextmanager
 def cluster_executor(
-    address: str, *, source: str = "--scheduler", timeout_s: float = CONNECT_TIMEOUT_S
+    address: str,
+    *,
+    source: str = "--scheduler",
+    timeout_s: float = CONNECT_TIMEOUT_S,
+    quiet: bool = True,
 ) -> Iterator[cf.Executor]:
     """A Dask client's ``concurrent.futures`` executor on the scheduler at ``address``.
 
@@ -56,6 +61,9 @@ def cluster_executor(
         Where the address came from, for the messages (the option or the variable).
     timeout_s
         How long to wait for the scheduler [s].
+    quiet
+        Keep Dask's own log (its tracebacks when the scheduler goes away, its reconnection
+        attempts) off stderr: the study reports what becomes of every run itself.
 
     Raises
     ------
@@ -69,16 +77,39 @@ def cluster_executor(
         raise AfcsimError(
             f'{source} needs Dask, which is not installed: pip install "afcsim[dask]"'
         ) from None
-    _reach(address, source, timeout_s)
-    # Reached a moment ago: a client that then fails to start is a rare race, not worth
-    # the noise a half-started client makes when it is collected.
-    client = distributed.Client(address, timeout=timeout_s, set_as_default=False)
+    with _quiet_dask_logs() if quiet else contextlib.nullcontext():
+        _reach(address, source, timeout_s)
+        # Reached a moment ago: a client that then fails to start is a rare race, not worth
+        # the noise a half-started client makes when it is collected.
+        client = distributed.Client(address, timeout=timeout_s, set_as_default=False)
+        try:
+            _check_workers(client, address)
+            yield client.get_executor()
+        finally:
+            with contextlib.suppress(Exception):
+                client.close(timeout=timeout_s)
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """Only Dask's critical log records reach its handlers while inside.
+
+    Dask configures levels on several of its loggers (``distributed``,
+    ``distributed.client``, ...), so each one's level is raised, and restored after.
+    """
+    loggers = [logging.getLogger("distributed")] + [
+        logger
+        for name, logger in logging.root.manager.loggerDict.items()
+        if name.startswith("distributed.") and isinstance(logger, logging.Logger)
+    ]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
     try:
-        _check_workers(client, address)
-        yield client.get_executor()
+        yield
     finally:
-        with contextlib.suppress(Exception):
-            client.close(timeout=timeout_s)
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def _reach(address: str, source: str, timeout_s: float) -> None:

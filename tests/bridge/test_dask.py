@@ -322,6 +322,50 @@ def test_ctrl_c_stops_the_runs_on_the_cluster_and_the_count_is_the_disks(
     assert not (out / STOP_FILE).exists() and not list(out.rglob("*.part*"))
 
 
+def test_a_scheduler_that_goes_away_mid_study_ends_it_and_keeps_the_finished_runs(tmp_path):
+    """A cluster of its own (one worker), closed while a run is half written: the study
+    ends at once, not waiting for a scheduler that will not come back, and the disk holds
+    the finished runs only."""
+    out = tmp_path / "study"
+    _seed(out, LEFT)
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        worker_dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+    ) as cl:
+        proc = afcsim_started(
+            "study", "afc", "--out", str(out), "--scheduler", cl.scheduler_address
+        )
+        try:
+            deadline = time.monotonic() + WAIT_S
+            while not (out / RUNS).is_dir() or not _in_flight(out):
+                assert proc.poll() is None, proc.communicate()
+                assert time.monotonic() < deadline
+                time.sleep(0.01)
+        except BaseException:
+            proc.kill()
+            raise
+    t0 = time.monotonic()
+    try:
+        stdout, err = proc.communicate(timeout=WAIT_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    took = time.monotonic() - t0
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err, err[err.index("Traceback") - 500 :]
+    assert "the executor cancelled it (did the cluster's scheduler go away?)" in err
+    assert "run the same command again to retry the failed runs" in err
+    flown = int(re.search(r"57 runs: (\d+) flown, 54 kept from before, (\d+) failed", stdout)[1])
+    assert _finished_on_disk(out) == 54 + flown and flown < 3
+    assert _in_flight(out) == []
+    assert not (out / STOP_FILE).exists() and not list(out.rglob("*.part*"))
+    assert took < 30, took
+
+
 def test_without_dask_the_scheduler_option_is_one_line(tmp_path, monkeypatch):
     shadow = tmp_path / "shadow" / "distributed"
     shadow.mkdir(parents=True)
