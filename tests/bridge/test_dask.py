@@ -88,19 +88,25 @@ def _quiet(n):
     return Mock()  # the progress hook: update(label), note(text), close()
 
 
+def _local_cluster(n_workers):
+    """Worker processes of one thread each, as the README advises; no dashboards (a busy
+    port on a CI machine does not matter)."""
+    return LocalCluster(
+        n_workers=n_workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        worker_dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+    )
+
+
 @pytest.fixture(scope="module")
 def cluster():
-    """Two worker processes, one thread each, with Dask's default retry bound stated."""
+    """Two worker processes, with Dask's default retry bound stated."""
     with (
         dask.config.set({"distributed.scheduler.allowed-failures": 3}),
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            worker_dashboard_address=None,
-            silence_logs=logging.CRITICAL,
-        ) as cl,
+        _local_cluster(2) as cl,
         Client(cl, set_as_default=False) as client,
     ):
         yield cl, client
@@ -328,14 +334,7 @@ def test_a_scheduler_that_goes_away_mid_study_ends_it_and_keeps_the_finished_run
     the finished runs only."""
     out = tmp_path / "study"
     _seed(out, LEFT)
-    with LocalCluster(
-        n_workers=1,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        worker_dashboard_address=None,
-        silence_logs=logging.CRITICAL,
-    ) as cl:
+    with _local_cluster(1) as cl:
         proc = afcsim_started(
             "study", "afc", "--out", str(out), "--scheduler", cl.scheduler_address
         )
