@@ -60,9 +60,13 @@ def add_study(sub: Any) -> None:
         metavar="ADDRESS",
         help="fly the runs on the Dask cluster whose scheduler is at ADDRESS, e.g. "
         "tcp://10.0.0.5:8786 (default: $DASK_SCHEDULER_ADDRESS if set; needs "
-        '"afcsim[dask]", and the output folder on a file system the workers share)',
+        '"afcsim[dask]"; best with the output folder on a file system the workers share)',
     )
-    p.add_argument("--verbose", action="store_true", help="let JSBSim print its output")
+    p.add_argument(
+        "--verbose",
+        action="store_true",
+        help="let JSBSim print its output (and, with a scheduler, Dask its log)",
+    )
     p.set_defaults(func=cmd_study)
 
 
