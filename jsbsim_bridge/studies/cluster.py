@@ -84,7 +84,9 @@ def cluster_executor(
         client = distributed.Client(address, timeout=timeout_s, set_as_default=False)
         try:
             _check_workers(client, address)
-            yield client.get_executor()
+            # Not pure: a run writes files, so a resubmitted run must be flown again,
+            # never answered from a result the cluster still holds.
+            yield client.get_executor(pure=False)
         finally:
             with contextlib.suppress(Exception):
                 client.close(timeout=timeout_s)
