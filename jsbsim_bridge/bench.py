@@ -13,6 +13,10 @@
   starts included) to 10,000 noisy wind samples, see :func:`estimator_fit_10k_ms`;
 - ``planner_decision_ms``: one decision of each planner at its default horizon, by
   planner, see :func:`planner_decision_ms`;
+- ``cold_fly_s``: wall time of a fresh process flying the default slalom (``afcsim fly
+  slalom --out TMP``: start-up, imports, loading the compiled kernels from numba's cache,
+  trim, 300 s of flight, writing), the median of :data:`COLD_REPEATS` runs
+  (``cold_fly_samples_s``), see :func:`cold_fly_s`;
 - ``lockstep_breakdown_us``: where a lockstep step's time goes, from a separate pass with
   each component wrapped in a timer (each wrapper adds about 0.1 us to its component):
   JSBSim's ``run()`` inside the loop, the AFC step, the autopilot, the wind injection
@@ -43,6 +47,30 @@ BLOCK_STEPS = 6000
 """Steps per timed block (50 s of flight)."""
 
 REPEATS = 5
+
+COLD_REPEATS = 3
+"""Fresh processes timed for ``cold_fly_s``."""
+
+
+def cold_fly_s(repeats: int = COLD_REPEATS) -> list[float]:
+    """Wall times [s] of ``repeats`` fresh processes running ``afcsim fly slalom``, each
+    into its own temporary folder."""
+    import subprocess
+    import sys
+
+    times = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            done = subprocess.run(
+                [sys.executable, "-m", "jsbsim_bridge.cli", "fly", "slalom", "--out", tmp],
+                capture_output=True,
+                text=True,
+            )
+            times.append(time.perf_counter() - t0)
+        if done.returncode != 0:
+            raise RuntimeError(f"afcsim fly slalom failed: {done.stderr.strip()}")
+    return times
 
 
 def bench_wind() -> Any:
@@ -128,9 +156,9 @@ def _breakdown(
         __slots__ = ("timed_total",)
         timed_total: float
 
-        def advance(self, *args: Any) -> Any:
+        def advance_recorded(self, *args: Any) -> Any:
             t0 = time.perf_counter()
-            out = super().advance(*args)
+            out = super().advance_recorded(*args)
             self.timed_total += time.perf_counter() - t0
             return out
 
@@ -333,6 +361,9 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
             setup_trimmed(), params, p1, t1, SIGNAL_NAMES, BLOCK_STEPS
         ),
     }
+    cold = cold_fly_s()
+    rep["cold_fly_s"] = statistics.median(cold)
+    rep["cold_fly_samples_s"] = cold
     rep["estimator_fit_10k_ms"] = estimator_fit_10k_ms()
     rep["planner_decision_ms"] = planner_decision_ms()
     if quick:

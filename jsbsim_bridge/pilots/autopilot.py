@@ -24,6 +24,10 @@ Loops (all per-step, JSBSim's dt):
   line towards the reference point L1 ahead on the current leg, and the bank command
   ``atan(a_cmd / g)`` limited to +/-``bank_limit``.
 
+The per-step loops (:func:`inner_loops`) are compiled by numba (:mod:`systems.jit`: cached
+across processes; ``NUMBA_DISABLE_JIT=1`` runs the same source in CPython); the guidance, at
+20 Hz, stays in Python.
+
 Gains were tuned on this airframe at the reference condition (then 66 kt, 3000 ft) by
 flying the 2 km square of the tests and the bank-step responses; they are documented
 below. After the airframe's re-derivation (issue 12: rated engine power, lifting-line
@@ -35,8 +39,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import astuple, dataclass, field
 from typing import Any
+
+import numpy as np
 
 from jsbsim_bridge.sim.lockstep import (
     I_BETA,
@@ -54,6 +60,7 @@ from jsbsim_bridge.sim.lockstep import (
 )
 from jsbsim_bridge.sim.units import FT_TO_M, KT_TO_MPS
 from systems.frames import LocalFrame
+from systems.jit import jit
 
 G0 = 9.80665
 
@@ -95,6 +102,93 @@ class Waypoint:
     alt_m: float
 
 
+(
+    G_K_PHI,
+    G_K_P,
+    G_K_H,
+    G_KI_H,
+    G_THETA_LIMIT,
+    G_TURN_PITCH,
+    G_K_THETA,
+    G_K_Q,
+    G_K_V,
+    G_KI_V,
+    G_K_BETA,
+    G_K_R,
+    G_K_OFFLOAD,
+    G_OFFLOAD_LIMIT,
+) = range(14)
+"""Positions of the :class:`Gains` the inner loops use in their array (field order)."""
+
+L_INT_H, L_INT_V, L_INT_R = range(3)
+"""The inner loops' integrators in their state array: pitch offset [rad], throttle, the
+offloading rudder."""
+
+
+@jit
+def inner_loops(
+    g: np.ndarray,
+    st: np.ndarray,
+    dt: float,
+    phi: float,
+    p: float,
+    h_ft: float,
+    theta: float,
+    q: float,
+    vt_fps: float,
+    beta: float,
+    r: float,
+    bank_cmd: float,
+    alt_cmd: float,
+    trim_elevator: float,
+    trim_throttle: float,
+    trim_theta: float,
+    airspeed_mps: float,
+    cmu_limit: float,
+) -> tuple[float, float, float, float]:
+    """One step of the bank, altitude, airspeed and rudder loops (see the module docstring).
+
+    ``g``: the gains (``G_*``); ``st``: the integrators (``L_*``), advanced by ``dt`` [s];
+    the state in JSBSim's units (angles [rad], rates [rad/s], altitude [ft], true airspeed
+    [ft/s]); the commands and trims as :class:`Autopilot` holds them. Returns the
+    directional Cmu, elevator, rudder and throttle.
+    """
+    # Roll: bank error to Cmu, damped by roll rate, limited to what the AFC delivers.
+    cmu = g[G_K_PHI] * (bank_cmd - phi) - g[G_K_P] * p
+    lim = cmu_limit
+    cmu = lim if cmu > lim else (-lim if cmu < -lim else cmu)
+
+    # Pitch: altitude PI to a pitch command, pitch PD to the elevator.
+    theta_limit = g[G_THETA_LIMIT]
+    h_err = alt_cmd - h_ft * FT_TO_M
+    theta_cmd = trim_theta + g[G_K_H] * h_err + st[L_INT_H]
+    theta_cmd += g[G_TURN_PITCH] * (1.0 / max(math.cos(phi), 0.5) - 1.0)
+    if -theta_limit < theta_cmd - trim_theta < theta_limit:
+        st[L_INT_H] += g[G_KI_H] * h_err * dt
+    theta_cmd = min(max(theta_cmd, trim_theta - theta_limit), trim_theta + theta_limit)
+    elevator = trim_elevator - g[G_K_THETA] * (theta_cmd - theta) + g[G_K_Q] * q
+    elevator = min(max(elevator, -1.0), 1.0)
+
+    # Airspeed: PI on true airspeed about the trim throttle.
+    v_err = airspeed_mps - vt_fps * FT_TO_M
+    throttle = trim_throttle + g[G_K_V] * v_err + st[L_INT_V]
+    if 0.0 < throttle < 1.0:
+        st[L_INT_V] += g[G_KI_V] * v_err * dt
+    throttle = min(max(throttle, 0.0), 1.0)
+
+    # Rudder: coordinate (zero sideslip) and damp yaw about the turn's yaw rate.
+    r_turn = G0 * math.tan(phi) / max(vt_fps * FT_TO_M, 10.0)
+    # Offloading: a positive (right-roll) AFC command held for long asks for sideslip to
+    # the left (beta < 0), which the dihedral turns into right roll: nose right, i.e.
+    # negative rudder (Cn_dr < 0).
+    off = st[L_INT_R] - g[G_K_OFFLOAD] * cmu * dt
+    lim_r = g[G_OFFLOAD_LIMIT]
+    st[L_INT_R] = lim_r if off > lim_r else (-lim_r if off < -lim_r else off)
+    rudder = -g[G_K_BETA] * beta + g[G_K_R] * (r - r_turn) + st[L_INT_R]
+    rudder = min(max(rudder, -1.0), 1.0)
+    return cmu, elevator, rudder, throttle
+
+
 @dataclass(kw_only=True)
 class Autopilot:
     """Holds bank, altitude and airspeed; follows waypoints when it has any.
@@ -127,9 +221,9 @@ class Autopilot:
     acceptance_m: float = 250.0
     writes_controls: bool = True
     guidance_period_s: float = 0.05
-    _int_h: float = 0.0
-    _int_v: float = 0.0
-    _int_r: float = 0.0
+    _loops: np.ndarray = field(default_factory=lambda: np.zeros(3), repr=False, compare=False)
+    _gains_of: Gains | None = field(default=None, repr=False, compare=False)
+    _g: np.ndarray = field(default_factory=lambda: np.zeros(14), repr=False, compare=False)
     _t_prev: float | None = None
     _leg_start: tuple[float, float] | None = None
     _next_guidance_t: float = -1.0
@@ -145,7 +239,6 @@ class Autopilot:
 
     def commands(self, t: float, x: Sequence[float]) -> tuple[float, float, float, float]:
         """Directional Cmu, elevator, rudder and throttle for state ``x`` at ``t``."""
-        g = self.gains
         dt = 0.0 if self._t_prev is None else t - self._t_prev
         self._t_prev = t
         if self.waypoints and t >= self._next_guidance_t:
@@ -154,43 +247,29 @@ class Autopilot:
             north, east = self.frame.to_north_east(x[I_LAT], x[I_LON])
             self.bank_cmd, self._alt_cmd = self._guidance(t, x, north, east)
         alt_cmd = self.altitude_m if self._alt_cmd is None else self._alt_cmd
-        phi = x[I_PHI]
-
-        # Roll: bank error to Cmu, damped by roll rate, limited to what the AFC delivers.
-        cmu = g.k_phi * (self.bank_cmd - phi) - g.k_p * x[I_P]
-        lim = self.cmu_limit
-        cmu = lim if cmu > lim else (-lim if cmu < -lim else cmu)
-
-        # Pitch: altitude PI to a pitch command, pitch PD to the elevator.
-        h_err = alt_cmd - x[I_H] * FT_TO_M
-        theta_cmd = self.trim_theta + g.k_h * h_err + self._int_h
-        theta_cmd += g.turn_pitch * (1.0 / max(math.cos(phi), 0.5) - 1.0)
-        if -g.theta_limit < theta_cmd - self.trim_theta < g.theta_limit:
-            self._int_h += g.ki_h * h_err * dt
-        theta_cmd = min(
-            max(theta_cmd, self.trim_theta - g.theta_limit), self.trim_theta + g.theta_limit
+        if self.gains is not self._gains_of:
+            self._g = np.array(astuple(self.gains)[: len(self._g)])
+            self._gains_of = self.gains
+        return inner_loops(
+            self._g,
+            self._loops,
+            dt,
+            x[I_PHI],
+            x[I_P],
+            x[I_H],
+            x[I_THETA],
+            x[I_Q],
+            x[I_VT],
+            x[I_BETA],
+            x[I_R],
+            self.bank_cmd,
+            alt_cmd,
+            self.trim_elevator,
+            self.trim_throttle,
+            self.trim_theta,
+            self.airspeed_mps,
+            self.cmu_limit,
         )
-        elevator = self.trim_elevator - g.k_theta * (theta_cmd - x[I_THETA]) + g.k_q * x[I_Q]
-        elevator = min(max(elevator, -1.0), 1.0)
-
-        # Airspeed: PI on true airspeed about the trim throttle.
-        v_err = self.airspeed_mps - x[I_VT] * FT_TO_M
-        throttle = self.trim_throttle + g.k_v * v_err + self._int_v
-        if 0.0 < throttle < 1.0:
-            self._int_v += g.ki_v * v_err * dt
-        throttle = min(max(throttle, 0.0), 1.0)
-
-        # Rudder: coordinate (zero sideslip) and damp yaw about the turn's yaw rate.
-        r_turn = G0 * math.tan(phi) / max(x[I_VT] * FT_TO_M, 10.0)
-        # Offloading: a positive (right-roll) AFC command held for long asks for sideslip to
-        # the left (beta < 0), which the dihedral turns into right roll: nose right, i.e.
-        # negative rudder (Cn_dr < 0).
-        off = self._int_r - g.k_offload * cmu * dt
-        lim_r = g.offload_limit
-        self._int_r = lim_r if off > lim_r else (-lim_r if off < -lim_r else off)
-        rudder = -g.k_beta * x[I_BETA] + g.k_r * (x[I_R] - r_turn) + self._int_r
-        rudder = min(max(rudder, -1.0), 1.0)
-        return cmu, elevator, rudder, throttle
 
     def _guidance(
         self, t: float, x: Sequence[float], north: float, east: float

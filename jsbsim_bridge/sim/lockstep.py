@@ -93,22 +93,19 @@ class Pilot(Protocol):
 class Afc(Protocol):
     """The pneumatic model as the loop uses it (``systems.afc.AfcStepper``)."""
 
-    compressor_on: bool
-    p_tank_pa: float
-    p1_pa: float
-    compressor_energy_j: float
-    overpressure_count: int
-    overpressure_times_s: list[float]
-    overpressure_sides: list[str]
-
-    def advance(
-        self, cmd_directional_cmu: float, p1_pa: float, t1_k: float, qbar_pa: float, dt_s: float
-    ) -> tuple[float, float]:
-        """Advance by dt; return each side's Cmu."""
-        ...
-
-    def signal_values(self) -> tuple[float, ...]:
-        """The step's signals, in the order of the model's signal names."""
+    def advance_recorded(
+        self,
+        history: Any,
+        row: int,
+        cmd_directional_cmu: float,
+        p1_pa: float,
+        t1_k: float,
+        qbar_pa: float,
+        dt_s: float,
+    ) -> tuple[float, float, float, float]:
+        """Write the signals (in the order of the model's signal names) into
+        ``history[row]``, advance by dt; return each side's Cmu, the tank's gauge
+        pressure [Pa] and the compressor's state (0/1)."""
         ...
 
     def set_compressor_failed(self, failed: bool) -> None:
@@ -391,7 +388,7 @@ class Lockstep:
             set_tank = b.node("afc_tank_psig").set_double_value
             set_comp = b.node("afc_compressor_on").set_double_value
             get_failed = b.node("afc_compressor_failed").get_double_value
-            afc_signals = afc.signal_values
+            advance = afc.advance_recorded
             # A script fails the compressor through fcs/afc/compressor-failed; the model's
             # own setting stands until the property changes.
             prop_failed = get_failed() > 0.5
@@ -407,13 +404,16 @@ class Lockstep:
         else:
             steps = max(1, round(duration_s / dt))
             capacity = steps + 1
-        rec = Recorder(self.columns, capacity)
+        n_state = len(self.columns) - len(self.afc_signal_names)
+        rec = Recorder(self.columns[:n_state], capacity, self.columns[n_state:])
         self.recorder = rec
         append, flush = rec.append, rec.maybe_flush
+        history = rec.block
         observers = [(o, o.period_s) for o in self.observers]
         t = time_now()
         next_obs = [t - 0.5 * dt] * len(observers)
         status, cause, done = "completed", "", 0
+        afc_rows = 0  # rows whose AFC signals are written
         try:
             for done in range(steps):
                 x = [g() for g in getters]
@@ -435,25 +435,26 @@ class Lockstep:
                     set_thr(thr)
                     if set_ail is not None:
                         set_ail(roll)
+                append((t, *x, roll, elev, rud, thr))
                 if afc is not None:
                     if (get_failed() > 0.5) is not prop_failed:
                         prop_failed = not prop_failed
                         afc.set_compressor_failed(prop_failed)
                     # The row holds the state at t: the AFC's too, before it advances.
-                    append((t, *x, roll, elev, rud, thr, *afc_signals()))
-                    cp, cs = afc.advance(
+                    cp, cs, p_gauge, on = advance(
+                        history,
+                        done,
                         roll,
                         x[I_PAMB] * PSF_TO_PA,
                         x[I_TAMB] * RANKINE_TO_K,
                         x[I_QBAR] * PSF_TO_PA,
                         dt,
                     )
+                    afc_rows = done + 1
                     set_cp(cp)
                     set_cs(cs)
-                    set_tank((afc.p_tank_pa - afc.p1_pa) * PA_TO_PSI)
-                    set_comp(1.0 if afc.compressor_on else 0.0)
-                else:
-                    append((t, *x, roll, elev, rud, thr))
+                    set_tank(p_gauge * PA_TO_PSI)
+                    set_comp(on)
                 if observers:
                     stop = None
                     for i, (obs, period) in enumerate(observers):
@@ -473,11 +474,14 @@ class Lockstep:
                     done += 1
                     break
                 t = time_now()
-                flush()
+                if flush():
+                    history = rec.block
             else:
                 done = steps
         except KeyboardInterrupt:
             status, cause = "interrupted", f"interrupted at t = {t:.2f} s"
+            if afc is not None and len(rec) > afc_rows:
+                rec.drop_last()  # its AFC signals may be missing
         except ValueError as exc:  # a model refused a non-finite value: stop, name it
             status, cause = "diverged", f"at t = {t:.2f} s: {exc}"
         return RunOutcome(status=status, end_time_s=t, steps=done, cause=cause)

@@ -3,8 +3,11 @@
 The lockstep loop appends one tuple of raw values per step. Tuples are staged in a short
 list and copied into a preallocated numpy array in blocks: a per-step numpy row write
 costs about 1 us in CPython, a list append about 0.06 us and a block copy a few tenths of
-a microsecond per row. Unit conversion to the output columns happens once, vectorised,
-when the history is written.
+a microsecond per row. Columns a compiled model writes itself (the AFC signals, written
+by its kernel at each step: :meth:`systems.afc.AfcStepper.advance_recorded`) live in a
+second preallocated array, :attr:`Recorder.block`, row for row with the appended ones.
+Unit conversion to the output columns happens once, vectorised, when the history is
+written.
 """
 
 from __future__ import annotations
@@ -31,12 +34,20 @@ class Recorder:
     columns
         Names of the raw values in each appended row.
     capacity
-        Rows to preallocate; the array grows (doubling) if a run goes longer.
+        Rows to preallocate; the arrays grow (doubling) if a run goes longer.
+    block_columns
+        Names of the columns written directly into :attr:`block` (after ``columns``):
+        row ``len(recorder)`` is the one the next :meth:`append` makes; the block always
+        has room for the rows until the next flush.
     """
 
-    def __init__(self, columns: Sequence[str], capacity: int) -> None:
-        self.columns = tuple(columns)
-        self._data = np.empty((max(capacity, _BLOCK), len(self.columns)))
+    def __init__(
+        self, columns: Sequence[str], capacity: int, block_columns: Sequence[str] = ()
+    ) -> None:
+        self._appended = tuple(columns)
+        self.columns = self._appended + tuple(block_columns)
+        self._data = np.empty((max(capacity, _BLOCK), len(self._appended)))
+        self.block = np.zeros((max(capacity, 2 * _BLOCK) + 1, len(block_columns)))
         self._rows = 0
         self._stage: list[tuple[float, ...]] = []
         self.append = self._stage.append  # the hot path: one list append per step
@@ -54,19 +65,41 @@ class Recorder:
         self._rows = end
         self._stage.clear()
 
-    def maybe_flush(self) -> None:
-        """Copy staged rows into the array once a block has accumulated."""
-        if len(self._stage) >= _BLOCK:
-            self._flush()
+    def maybe_flush(self) -> bool:
+        """Copy staged rows into the array once a block has accumulated; True when it did
+        (:attr:`block` may then be a new, larger array)."""
+        if len(self._stage) < _BLOCK:
+            return False
+        self._flush()
+        need = self._rows + _BLOCK + 1
+        if need > self.block.shape[0]:
+            grown = np.zeros((max(need, 2 * self.block.shape[0]), self.block.shape[1]))
+            grown[: self._rows] = self.block[: self._rows]
+            self.block = grown
+        return True
+
+    def drop_last(self) -> None:
+        """Forget the last appended row (a step interrupted half-recorded)."""
+        if self._stage:
+            self._stage.pop()
+        elif self._rows:
+            self._rows -= 1
 
     def array(self) -> np.ndarray:
-        """All rows recorded so far (a view, shape ``(rows, columns)``)."""
+        """All rows recorded so far, shape ``(rows, columns)`` (a view without block
+        columns, else a copy)."""
         self._flush()
-        return self._data[: self._rows]
+        if not self.block.shape[1]:
+            return self._data[: self._rows]
+        return np.hstack((self._data[: self._rows], self.block[: self._rows]))
 
     def column(self, name: str) -> np.ndarray:
         """One recorded column by name."""
-        return self.array()[:, self.columns.index(name)]
+        self._flush()
+        j = self.columns.index(name)
+        if j < len(self._appended):
+            return self._data[: self._rows, j]
+        return self.block[: self._rows, j - len(self._appended)]
 
     def __len__(self) -> int:
         return self._rows + len(self._stage)

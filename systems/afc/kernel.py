@@ -34,16 +34,19 @@ tens of per cent at this dt; explicit schemes are unstable. The scheme used is t
   phi2(hJ)), then corrected, in proportion to the orifices' conductances, so that valve-in
   minus slot-out equals the plenum's mass change exactly.
 
-All arithmetic is on Python floats with ``math`` (numpy scalar operations cost about a
-microsecond each). The orifice law and the jet thrust of :mod:`systems.afc.physics` are
-written out inline in the hot path; the tests check the stepper against those readable
-functions through ``scipy.integrate.solve_ivp``.
+The functions are compiled by numba (:mod:`systems.jit`) over plain floats and the
+constants array of :mod:`systems.afc.layout` (``C_*``, filled by
+:func:`fill_wing_constants`); with ``NUMBA_DISABLE_JIT=1`` the same source runs in CPython,
+bit for bit the same (a test compares the two). The orifice law and the jet thrust of
+:mod:`systems.afc.physics` are written out inline in the hot path; the tests check the
+stepper against those readable functions through ``scipy.integrate.solve_ivp``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+
+import numpy as np
 
 from .constants import (
     CHOKED_THRUST_COEFF,
@@ -53,12 +56,33 @@ from .constants import (
     PSI_CHOKED,
     PSI_PA,
 )
+from systems.jit import jit
+from .layout import (
+    C_BAND,
+    C_BAND_C1,
+    C_BAND_C3,
+    C_BERN,
+    C_CDA_S,
+    C_CONV,
+    C_INV_TC,
+    C_KC,
+    C_KPV,
+    C_PSET_G,
+    C_RATE_C,
+    C_RATE_O,
+    C_SVM,
+    C_TAU_O,
+    C_VAM,
+    C_VOL,
+)
 from .params import AfcParams, JetModel, Metering
 from .physics import band_coefficients
 
 _INV_G = 1.0 / GAMMA
 _INV_G1 = 1.0 + 1.0 / GAMMA
 _EXPJ = (GAMMA - 1.0) / GAMMA
+_JET_IG2 = 2.0 * JET_COEFF * _INV_G
+_JET_IG1 = JET_COEFF * _INV_G1
 
 _TOL_P = 1.0e-4
 """Local error tolerance on a plenum pressure, relative [-]."""
@@ -69,7 +93,7 @@ _MAX_DEPTH = 6
 _U_SNAP = 1.0e-9
 """A commandless wing's decaying Cmu-loop opening is closed below this [-]."""
 _SAT_MARGIN = 0.002
-"""Just outside saturation the Jacobian keeps the loop's feedback (see make_wing_kernel)."""
+"""Just outside saturation the Jacobian keeps the loop's feedback (see :func:`_ev`)."""
 _SAT_HI = 1.0 + _SAT_MARGIN
 _SAT_LO = -_SAT_MARGIN
 _RATE_MARGIN = 0.05
@@ -81,6 +105,36 @@ _LIN = 1.0e-4
 """Relative pressure difference below which an equalising orifice is treated as linear."""
 
 
+def fill_wing_constants(k: np.ndarray, params: AfcParams) -> None:
+    """Write the wing step's constants of ``params`` into the constants array ``k``."""
+    svm = params.metering is Metering.SVM
+    k[C_SVM] = 1.0 if svm else 0.0
+    k[C_VAM] = 1.0 if params.metering is Metering.VAM else 0.0
+    k[C_CONV] = 1.0 if params.jet_model is JetModel.CONVERGENT else 0.0
+    k[C_BERN] = 1.0 if params.jet_model is JetModel.BERNOULLI else 0.0
+    k[C_VOL] = params.plenum_volume_m3
+    k[C_BAND] = params.orifice_band
+    k[C_BAND_C1], k[C_BAND_C3] = band_coefficients(params.orifice_band)
+    k[C_CDA_S] = params.slot.cd_area_m2
+    if svm:
+        k[C_KC] = params.svm_valve_gain_per_cmu
+        k[C_INV_TC] = 1.0 / params.valve_lag_s
+        k[C_RATE_C] = 1.0 / params.valve_full_stroke_s
+        k[C_TAU_O], k[C_RATE_O] = params.slot_lag_s, 1.0 / params.slot_full_stroke_s
+    else:
+        k[C_KC] = (
+            params.eam_slot_gain_per_cmu
+            if params.metering is Metering.EAM
+            else params.vam_slot_gain_per_cmu
+        )
+        k[C_INV_TC] = 1.0 / params.slot_lag_s
+        k[C_RATE_C] = 1.0 / params.slot_full_stroke_s
+        k[C_TAU_O], k[C_RATE_O] = params.valve_lag_s, 1.0 / params.valve_full_stroke_s
+    k[C_KPV] = params.vam_valve_gain_per_pa
+    k[C_PSET_G] = params.vam_setpoint_psig * PSI_PA
+
+
+@jit
 def _phi12(z: float) -> tuple[float, float]:
     # phi1(z) = (e^z - 1)/z and phi2(z) = (e^z - 1 - z)/z^2 = (phi1 - 1)/z, by series near 0.
     if z > _Z_MAX:
@@ -91,6 +145,7 @@ def _phi12(z: float) -> tuple[float, float]:
     return f1, (f1 - 1.0) / z
 
 
+@jit
 def phi_coefficients(
     m00: float, m01: float, m10: float, m11: float
 ) -> tuple[float, float, float, float]:
@@ -161,6 +216,7 @@ def phi_coefficients(
     return f - df * half, df, g - dg * half, dg
 
 
+@jit
 def lag_step(
     u0: float, target0: float, slope: float, h: float, lag_s: float, rate: float
 ) -> tuple[float, float]:
@@ -216,438 +272,494 @@ def lag_step(
     return u, integral / h
 
 
-Kernel = Callable[..., tuple[float, float, float, float, float, float, float]]
+@jit
+def _orifice(pu: float, pd: float, kk: float, k: np.ndarray) -> tuple[float, float, float]:
+    # Flow kk pu psi(pd/pu) for pu >= pd, with d/d(pd) and d/d(pu).
+    band = k[C_BAND]
+    pr = pd / pu
+    if pr <= PR_CRITICAL:
+        return kk * pu * PSI_CHOKED, 0.0, kk * PSI_CHOKED
+    d = 1.0 - pr
+    if d < band:
+        c1, c3 = k[C_BAND_C1], k[C_BAND_C3]
+        d2 = d * d
+        psi = (c1 + c3 * d2) * d
+        dpsi = -(c1 + 3.0 * c3 * d2)
+    else:
+        a = pr**_INV_G
+        psi = math.sqrt(JET_COEFF * a * (a - pr))
+        dpsi = (_JET_IG2 * a * a / pr - _JET_IG1 * a) / (2.0 * psi)
+    return kk * pu * psi, kk * dpsi, kk * (psi - pr * dpsi)
 
 
-def make_wing_kernel(params: AfcParams) -> Kernel:
-    """Build the one-wing step function for ``params`` (constants bound in a closure).
+@jit
+def _jet_kap(
+    p: float, gs: float, p1: float, rt: float, iqs: float, rb: float, k: np.ndarray
+) -> float:
+    # Cmu per unit slot opening of a full-open slot flow gs from plenum p (off the hot
+    # path: idle wings). physics.jet_thrust for the three models.
+    if p <= p1 or gs <= 0.0:
+        return 0.0
+    if k[C_CONV] != 0.0 and p1 <= PR_CRITICAL * p:
+        return k[C_CDA_S] * (CHOKED_THRUST_COEFF * p - p1) * iqs
+    if k[C_BERN] != 0.0:
+        return gs * math.sqrt(rb * (p - p1)) * iqs
+    dl = (p - p1) / p
+    if dl < 1.0e-6:  # 1 - (1 - dl)^expj by its series: no cancellation
+        return gs * math.sqrt(JET_COEFF * rt * _EXPJ * dl * (1.0 + 0.5 * (1.0 - _EXPJ) * dl)) * iqs
+    return gs * math.sqrt(JET_COEFF * rt * (1.0 - (p1 / p) ** _EXPJ)) * iqs
 
-    The returned function ``kernel(m0, uc0, uo0, cmd, p_t, p1, rt, kv, ks, iqs, rb, h, eo,
-    fo)`` advances one wing by ``h``. Arguments, all frozen over the step:
+
+@jit
+def _ev(
+    p: float,
+    uc: float,
+    uo: float,
+    c: float,
+    pt: float,
+    p1: float,
+    rt: float,
+    kv: float,
+    ks: float,
+    iqs: float,
+    rb: float,
+    rv: float,
+    k: np.ndarray,
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float, int]:
+    # Block right-hand side F = (dp/dt, duc/dt), its Jacobian (a b; dd e), the raw P
+    # output r, the full-open valve flow gv, slot flow gs, Cmu per slot opening kap, and
+    # the full-open conductances dgv, dgs (d flow / d p_plenum), and the loop's regime
+    # (+1/-1 target saturated open/shut, +2/-2 at the rate limit opening/closing, 0
+    # proportional; the Jacobian keeps the feedback in a small margin outside
+    # saturation, where the loop is about to take over).
+    # The forward branches (tank -> plenum -> ambient) are _orifice() written out: they
+    # run twice per wing and step; the reverse ones are rare and call it.
+    band, c1, c3 = k[C_BAND], k[C_BAND_C1], k[C_BAND_C3]
+    c3x3 = 3.0 * c3
+    prc, psic, jet, ig = PR_CRITICAL, PSI_CHOKED, JET_COEFF, _INV_G
+    if pt >= p:
+        pr = p / pt
+        if pr <= prc:
+            gv, dgv = kv * pt * psic, 0.0
+        else:
+            d = 1.0 - pr
+            if d < band:
+                d2 = d * d
+                gv, dgv = kv * pt * (c1 + c3 * d2) * d, -kv * (c1 + c3x3 * d2)
+            else:
+                a = pr**ig
+                psi = math.sqrt(jet * a * (a - pr))
+                gv = kv * pt * psi
+                dgv = kv * (_JET_IG2 * a * a / pr - _JET_IG1 * a) / (2.0 * psi)
+    else:
+        gv, _, dgv = _orifice(p, pt, kv, k)
+        gv, dgv = -gv, -dgv
+    if p > p1:
+        pr = p1 / p
+        if pr <= prc:
+            gs, dgs = ks * p * psic, ks * psic
+            if k[C_CONV] != 0.0:
+                # Choked convergent slot: F = Cd A ((1 + g) p* - p1), linear in p.
+                cda_s = k[C_CDA_S]
+                kap = cda_s * (CHOKED_THRUST_COEFF * p - p1) * iqs
+                dkap = cda_s * CHOKED_THRUST_COEFF * iqs
+            elif k[C_BERN] != 0.0:
+                vj = math.sqrt(rb * (p - p1))
+                kap, dkap = gs * vj * iqs, (dgs * vj + gs * rb / (2.0 * vj)) * iqs
+            else:
+                x = pr**_EXPJ
+                vj = math.sqrt(jet * rt * (1.0 - x))
+                kap, dkap = gs * vj * iqs, (dgs * vj + gs * rt * x / (p * vj)) * iqs
+        else:
+            d = 1.0 - pr
+            if d < band:
+                d2 = d * d
+                psi = (c1 + c3 * d2) * d
+                dpsi = -(c1 + c3x3 * d2)
+            else:
+                a = pr**ig
+                psi = math.sqrt(jet * a * (a - pr))
+                dpsi = (_JET_IG2 * a * a / pr - _JET_IG1 * a) / (2.0 * psi)
+            gs, dgs = ks * p * psi, ks * (psi - pr * dpsi)
+            if k[C_BERN] != 0.0:
+                vj = math.sqrt(rb * (p - p1))
+                kap, dkap = gs * vj * iqs, (dgs * vj + gs * rb / (2.0 * vj)) * iqs
+            else:
+                # Unchoked, the convergent jet leaves at ambient pressure: isentropic.
+                x = pr**_EXPJ
+                if x < 1.0:
+                    vj = math.sqrt(jet * rt * (1.0 - x))
+                    kap, dkap = gs * vj * iqs, (dgs * vj + gs * rt * x / (p * vj)) * iqs
+                else:
+                    kap = dkap = 0.0
+    else:
+        gs, dgs, _ = _orifice(p1, p, ks, k)
+        gs, kap, dkap = -gs, 0.0, 0.0
+    kc, inv_tc, rate_c = k[C_KC], k[C_INV_TC], k[C_RATE_C]
+    if k[C_SVM] != 0.0:
+        r = kc * (c - uo * kap)
+        dp = rv * (uc * gv - uo * gs)
+        a = rv * (uc * dgv - uo * dgs)
+        b = rv * gv
+        if r >= _SAT_HI:
+            du, dd, e, reg = (1.0 - uc) * inv_tc, 0.0, -inv_tc, 1
+        elif r <= (_SAT_LO if c > 0.0 else 0.0):
+            du, dd, e, reg = -uc * inv_tc, 0.0, -inv_tc, -1
+        else:
+            tg = 0.0 if r < 0.0 else (1.0 if r > 1.0 else r)
+            du, dd, e, reg = (tg - uc) * inv_tc, -kc * uo * dkap * inv_tc, -inv_tc, 0
+    else:
+        r = kc * (c - uc * kap)
+        dp = rv * (uo * gv - uc * gs)
+        a = rv * (uo * dgv - uc * dgs)
+        b = -rv * gs
+        if r >= _SAT_HI:
+            du, dd, e, reg = (1.0 - uc) * inv_tc, 0.0, -inv_tc, 1
+        elif r <= (_SAT_LO if c > 0.0 else 0.0):
+            du, dd, e, reg = -uc * inv_tc, 0.0, -inv_tc, -1
+        else:
+            tg = 0.0 if r < 0.0 else (1.0 if r > 1.0 else r)
+            e = -(1.0 + kc * kap) * inv_tc
+            du, dd, reg = (tg - uc) * inv_tc, -kc * uc * dkap * inv_tc, 0
+    # The actuator's speed limit: a constant rate, with no feedback while it binds
+    # (except in a small margin, where the lag is about to take over).
+    rate_hi = rate_c * (1.0 + _RATE_MARGIN)
+    if du > rate_c:
+        if du > rate_hi:
+            du, dd, e, reg = rate_c, 0.0, 0.0, 2
+        else:
+            du = rate_c
+    elif du < -rate_c:
+        if du < -rate_hi:
+            du, dd, e, reg = -rate_c, 0.0, 0.0, -2
+        else:
+            du = -rate_c
+    return dp, du, a, b, dd, e, gv, gs, kap, dgv, dgs, reg
+
+
+@jit
+def _attempt(p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth, k):
+    # One exponential Rosenbrock-Euler step of length hh from (p, uc) with F, J = f.
+    # Returns the end state, F there, the piece's valve and slot masses, and whether
+    # the error estimate h/2 phi1(hJ) R (R the nonlinear remainder) asks for splitting.
+    dp, du, a, b, dd, e = f[0], f[1], f[2], f[3], f[4], f[5]
+    z00, z01, z10, z11 = hh * a, hh * b, hh * dd, hh * e
+    a1, b1, a2, b2 = phi_coefficients(z00, z01, z10, z11)
+    v0, v1 = hh * dp, hh * du
+    mv0, mv1 = z00 * v0 + z01 * v1, z10 * v0 + z11 * v1
+    pe = p + a1 * v0 + b1 * mv0
+    ue = uc + a1 * v1 + b1 * mv1
+    ue = 0.0 if ue < 0.0 else (1.0 if ue > 1.0 else ue)
+    split = depth < _MAX_DEPTH
+    if pe > 0.0:
+        f1 = _ev(pe, ue, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, k)
+        dx0, dx1 = pe - p, ue - uc
+        r0 = f1[0] - dp - (a * dx0 + b * dx1)
+        r1 = f1[1] - du - (dd * dx0 + e * dx1)
+        e0 = 0.5 * hh * (a1 * r0 + b1 * (z00 * r0 + z01 * r1))
+        e1 = 0.5 * hh * (a1 * r1 + b1 * (z10 * r0 + z11 * r1))
+        split = split and (abs(e0) > _TOL_P * (p if p > pe else pe) or abs(e1) > _TOL_U)
+    elif split:
+        return pe, ue, f, 0.0, 0.0, True
+    else:
+        # Far outside the linearisation and no splitting left: keep the pressure.
+        pe = p
+        f1 = _ev(pe, ue, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, k)
+    # Orifice masses over the piece from the linearised trajectory,
+    # int (x - x0) dt = hh^2 phi2(hh J) F = hh (a2 v + b2 M v): exact for linear dynamics,
+    # so a fast transient at the start of the step is integrated, not trapezoided.
+    y0 = hh * (a2 * v0 + b2 * mv0)
+    y1 = hh * (a2 * v1 + b2 * mv1)
+    gv, gs = f[6], f[7]
+    if k[C_SVM] != 0.0:
+        vi = uc * (hh * gv + f[9] * y0) + gv * y1
+        si = uo * (hh * gs + f[10] * y0)
+    else:
+        vi = uo * (hh * gv + f[9] * y0)
+        si = uc * (hh * gs + f[10] * y0) + gs * y1
+    return pe, ue, f1, vi, si, split
+
+
+@jit
+def _split_point(f, f1, uc, uo, c, hh, k):
+    # Where to redo a rejected piece of length hh as two (F = f at its start, f1 at its
+    # attempted end): where the Cmu loop leaves its rate limit or its saturation inside the
+    # piece, else in halves. Returns the two lengths.
+    svm = k[C_SVM] != 0.0
+    kc, inv_tc, rate_c = k[C_KC], k[C_INV_TC], k[C_RATE_C]
+    lim_c = rate_c / inv_tc
+    ha = hb = 0.5 * hh
+    reg = f[11]
+    kap = f[8]
+    if reg == 2 or reg == -2:
+        # At the rate limit the opening is an exact ramp; it ends where the lag asks
+        # for less, |target - u| = rate tau (kap frozen; for EAM/VAM the target falls
+        # as the slot opens, clipped to [0, 1]).
+        sig = 1.0 if reg > 0 else -1.0
+        if svm:
+            tg = kc * (c - uo * kap)
+            tg = 0.0 if tg < 0.0 else (1.0 if tg > 1.0 else tg)
+            u_b = tg - sig * lim_c
+        else:
+            u_b = (kc * c - sig * lim_c) / (1.0 + kc * kap)
+            tg = kc * (c - u_b * kap)
+            if tg > 1.0:
+                u_b = 1.0 - sig * lim_c
+            elif tg < 0.0:
+                u_b = -sig * lim_c
+        th = (u_b - uc) / (sig * rate_c * hh)
+        if 0.0 < th < 1.0:
+            ha, hb = th * hh, (1.0 - th) * hh
+    elif reg != 0 and not svm and f1[11] != reg and kap > 0.0:
+        # The slot loop leaves saturation inside the piece: while saturated the
+        # opening is an exact exponential, so split where it meets the boundary
+        # r = 1 or r = 0 (Cmu = u kap, kap frozen) instead of halving blindly.
+        tg = 1.0 if reg > 0 else 0.0
+        u_b = (c - tg / kc) / kap
+        q = (uc - tg) / (u_b - tg) if u_b != tg else 0.0
+        if q > 1.0:
+            th = math.log(q) / (inv_tc * hh)
+            if 0.0 < th < 1.0:
+                ha, hb = th * hh, (1.0 - th) * hh
+    return ha, hb
+
+
+@jit
+def _pieces(p, uc, f, f1, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, k):
+    # Redo a rejected piece (length hh, F = f at its start, f1 at its attempted end) as two
+    # (_split_point), each attempted and, where its error estimate asks for it, split
+    # again likewise, at most _MAX_DEPTH levels deep. The binary tree of pieces is walked
+    # depth first with an explicit stack (numba cannot cache a recursive function); each
+    # node's masses are its left piece's plus its right piece's, as a recursion adds them.
+    # Returns the end state, F there, and the valve and slot masses.
+    right = np.empty((_MAX_DEPTH + 1, 4))  # per open node: right length, depth, left masses
+    on_right = np.zeros(_MAX_DEPTH + 1, dtype=np.bool_)
+    ha, hb = _split_point(f, f1, uc, uo, c, hh, k)
+    depth = 1
+    right[0, 0], right[0, 1] = hb, depth
+    on_right[0] = False
+    top = 1
+    hh = ha
+    while True:
+        pe, ue, f1, vi, si, split = _attempt(
+            p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth, k
+        )
+        if split:
+            ha, hb = _split_point(f, f1, uc, uo, c, hh, k)
+            depth += 1
+            right[top, 0], right[top, 1] = hb, depth
+            on_right[top] = False
+            top += 1
+            hh = ha
+            continue
+        # A finished piece: climb to the first node whose right piece is still to do.
+        while True:
+            j = top - 1
+            if not on_right[j]:
+                right[j, 2], right[j, 3] = vi, si
+                on_right[j] = True
+                p, uc, f = pe, ue, f1
+                hh, depth = right[j, 0], int(right[j, 1])
+                break
+            vi = right[j, 2] + vi
+            si = right[j, 3] + si
+            top -= 1
+            if top == 0:
+                return pe, ue, f1, vi, si
+
+
+@jit
+def _idle(m0, p0, uo, pt, p1, rt, kv, ks, iqs, rb, rv, h, k):
+    # A commandless wing whose Cmu-loop opening is shut: a scalar plenum equation
+    # (drain through the slot for SVM, equalisation with the tank otherwise), stepped
+    # by the scalar exponential Rosenbrock-Euler step. Returns (ok, m1, valve mass, slot
+    # mass, cmu1, p1): not ok if its error is too large.
+    svm = k[C_SVM] != 0.0
+    prc, psic, jet, expj = PR_CRITICAL, PSI_CHOKED, JET_COEFF, _EXPJ
+    pr = p1 if svm else pt
+    d0 = p0 - pr
+    if -_LIN * pr < d0 < _LIN * pr:
+        # Within 1e-4 of equalising: the (cubic) band law is linear to 1e-9, G = k c1,
+        # and the exponential relaxation towards the reservoir is exact.
+        lam = rv * uo * (ks if svm else kv) * k[C_BAND_C1]
+        d1 = d0 * math.exp(-h * lam)
+        pe = pr + d1
+        m1 = pe / rv
+        if svm:
+            # _jet_kap written out (unchoked this close to ambient): every step of an
+            # idle SVM wing comes here.
+            if d1 > 0.0:
+                if k[C_BERN] != 0.0:
+                    vj = math.sqrt(rb * d1)
+                else:
+                    dl = d1 / pe  # 1 - p1/pe; (1 - (p1/pe)^expj) by its series
+                    vj = math.sqrt(jet * rt * expj * dl * (1.0 + 0.5 * (1.0 - expj) * dl))
+                cmu1 = uo * ks * k[C_BAND_C1] * d1 * vj * iqs
+            else:
+                cmu1 = 0.0
+            return True, m1, 0.0, m0 - m1, cmu1, pe
+        return True, m1, m1 - m0, 0.0, 0.0, pe
+    if svm:
+        if p1 <= prc * p0:
+            # Choked drain: dp/dt = -(rv uo ks psi*) p, linear, so exact while choked.
+            pe = p0 * math.exp(-h * rv * uo * ks * psic)
+            if p1 <= prc * pe:
+                m1 = pe / rv
+                cmu1 = uo * _jet_kap(pe, ks * pe * psic, p1, rt, iqs, rb, k)
+                return True, m1, 0.0, m0 - m1, cmu1, pe
+    elif p0 <= prc * pt:
+        # Choked feed from the tank: the inflow does not depend on the plenum pressure.
+        pe = p0 + h * rv * uo * kv * pt * psic
+        if pe <= prc * pt:
+            m1 = pe / rv
+            return True, m1, m1 - m0, 0.0, 0.0, pe
+    if svm:
+        if p0 > p1:
+            g, _, dg = _orifice(p0, p1, ks, k)
+        else:
+            g, dg, _ = _orifice(p1, p0, ks, k)
+            g = -g
+        kk = -rv * uo
+    elif pt >= p0:
+        g, dg, _ = _orifice(pt, p0, kv, k)
+        kk = rv * uo
+    else:
+        g, _, dg = _orifice(p0, pt, kv, k)
+        g, dg, kk = -g, -dg, rv * uo
+    f0, lam = kk * g, kk * dg
+    z = h * lam
+    ph = 1.0 + z * (0.5 + z / 6.0) if -1.0e-5 < z < 1.0e-5 else math.expm1(z) / z
+    pe = p0 + ph * h * f0
+    lo = p0 if p0 < p1 else p1
+    lo = lo if lo < pt else pt
+    hi = p0 if p0 > p1 else p1
+    hi = hi if hi > pt else pt
+    pe = lo if pe < lo else (hi if pe > hi else pe)
+    if svm:
+        if pe > p1:
+            g1 = _orifice(pe, p1, ks, k)[0]
+            cmu1 = uo * _jet_kap(pe, g1, p1, rt, iqs, rb, k)
+        else:
+            g1 = -_orifice(p1, pe, ks, k)[0]
+            cmu1 = 0.0
+    else:
+        g1 = _orifice(pt, pe, kv, k)[0] if pt >= pe else -_orifice(pe, pt, kv, k)[0]
+        cmu1 = 0.0
+    err = 0.5 * h * ph * (kk * g1 - f0 - lam * (pe - p0))
+    m1 = pe / rv
+    if (err if err > 0.0 else -err) > _TOL_P * (p0 if p0 > pe else pe):
+        return False, m1, 0.0, 0.0, 0.0, pe
+    if svm:
+        return True, m1, 0.0, m0 - m1, cmu1, pe
+    return True, m1, m1 - m0, 0.0, cmu1, pe
+
+
+@jit
+def wing_step(
+    m0: float,
+    uc0: float,
+    uo0: float,
+    c: float,
+    pt: float,
+    p1: float,
+    rt: float,
+    kv: float,
+    ks: float,
+    iqs: float,
+    rb: float,
+    h: float,
+    eo: float,
+    fo: float,
+    k: np.ndarray,
+) -> tuple[float, float, float, float, float, float, float]:
+    """Advance one wing by ``h``; returns ``(m1, uc1, uo1, valve_mass, slot_mass, cmu1,
+    p_plenum1)``.
+
+    Arguments, all frozen over the step:
 
     - ``m0`` plenum air mass [kg]; ``uc0`` the opening in the Cmu loop (SVM: supply valve;
-      EAM, VAM: slot) and ``uo0`` the other one [-]; ``cmd`` the side's Cmu command [-];
-    - ``p_t`` tank pressure, ``p1`` ambient pressure [Pa];
+      EAM, VAM: slot) and ``uo0`` the other one [-]; ``c`` the side's Cmu command [-];
+    - ``pt`` tank pressure, ``p1`` ambient pressure [Pa];
     - ``rt`` = R T_tank, the plenum's (and the upstream orifice's) gas constant times
       temperature [J/kg]; ``kv`` = Cd_v A_v / sqrt(rt), ``ks`` = Cd_s A_s / sqrt(rt)
       [m^2 s/m]; ``iqs`` = 1/(qbar S_ref) [1/N]; ``rb`` = 2 R T1 / p1 = 2/rho_ambient (used
       by the Bernoulli jet) [m^3/kg];
     - ``h`` step [s]; ``eo`` = exp(-h/tau_o), ``fo`` = (1 - eo) tau_o / h of the other
-      opening's lag.
-
-    It returns ``(m1, uc1, uo1, valve_mass, slot_mass, cmu1, p_plenum1)``.
-
-    The orifice law (physics.orifice_flux) and the jet thrust (physics.jet_thrust) are
-    written out inline here: this is the hot path, and a call per orifice would cost as much
-    as the arithmetic.
+      opening's lag;
+    - ``k`` the constants array (:func:`fill_wing_constants`).
     """
-    svm = params.metering is Metering.SVM
-    vam = params.metering is Metering.VAM
-    conv = params.jet_model is JetModel.CONVERGENT
-    bern = params.jet_model is JetModel.BERNOULLI
-    vol = params.plenum_volume_m3
-    band = params.orifice_band
-    c1, c3 = band_coefficients(band)
-    c3x3 = 3.0 * c3
-    cda_s = params.slot.cd_area_m2
-    if svm:
-        kc = params.svm_valve_gain_per_cmu
-        inv_tc = 1.0 / params.valve_lag_s
-        rate_c = 1.0 / params.valve_full_stroke_s
-        tau_o, rate_o = params.slot_lag_s, 1.0 / params.slot_full_stroke_s
-    else:
-        kc = (
-            params.eam_slot_gain_per_cmu
-            if params.metering is Metering.EAM
-            else params.vam_slot_gain_per_cmu
-        )
-        inv_tc = 1.0 / params.slot_lag_s
-        rate_c = 1.0 / params.slot_full_stroke_s
-        tau_o, rate_o = params.valve_lag_s, 1.0 / params.valve_full_stroke_s
-    lim_c = rate_c / inv_tc  # |target - u| above which the Cmu-loop actuator is rate-bound
-    rate_hi = rate_c * (1.0 + _RATE_MARGIN)
+    svm = k[C_SVM] != 0.0
+    vam = k[C_VAM] != 0.0
+    tau_o, rate_o = k[C_TAU_O], k[C_RATE_O]
     lim_o = rate_o * tau_o
-    kpv = params.vam_valve_gain_per_pa
-    pset_g = params.vam_setpoint_psig * PSI_PA
-    prc, psic, jet, ig, expj = PR_CRITICAL, PSI_CHOKED, JET_COEFF, _INV_G, _EXPJ
-    jet_ig2, jet_ig1 = 2.0 * JET_COEFF * _INV_G, JET_COEFF * _INV_G1
-    g1prc = CHOKED_THRUST_COEFF
-    sqrt, expm1, exp = math.sqrt, math.expm1, math.exp
-    phi = phi_coefficients
-    lag = lag_step
-
-    def orifice(pu: float, pd: float, k: float) -> tuple[float, float, float]:
-        # Flow k pu psi(pd/pu) for pu >= pd, with d/d(pd) and d/d(pu).
-        pr = pd / pu
-        if pr <= prc:
-            return k * pu * psic, 0.0, k * psic
-        d = 1.0 - pr
-        if d < band:
-            d2 = d * d
-            psi = (c1 + c3 * d2) * d
-            dpsi = -(c1 + c3x3 * d2)
-        else:
-            a = pr**ig
-            psi = sqrt(jet * a * (a - pr))
-            dpsi = (jet_ig2 * a * a / pr - jet_ig1 * a) / (2.0 * psi)
-        return k * pu * psi, k * dpsi, k * (psi - pr * dpsi)
-
-    def jet_kap(p, gs, p1, rt, iqs, rb):
-        # Cmu per unit slot opening of a full-open slot flow gs from plenum p (off the hot
-        # path: idle wings). physics.jet_thrust for the three models.
-        if p <= p1 or gs <= 0.0:
-            return 0.0
-        if conv and p1 <= prc * p:
-            return cda_s * (g1prc * p - p1) * iqs
-        if bern:
-            return gs * sqrt(rb * (p - p1)) * iqs
-        dl = (p - p1) / p
-        if dl < 1.0e-6:  # 1 - (1 - dl)^expj by its series: no cancellation
-            return gs * sqrt(jet * rt * expj * dl * (1.0 + 0.5 * (1.0 - expj) * dl)) * iqs
-        return gs * sqrt(jet * rt * (1.0 - (p1 / p) ** expj)) * iqs
-
-    def ev(p, uc, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv):
-        # Block right-hand side F = (dp/dt, duc/dt), its Jacobian (a b; dd e), the raw P
-        # output r, the full-open valve flow gv, slot flow gs, Cmu per slot opening kap, and
-        # the full-open conductances dgv, dgs (d flow / d p_plenum), and the loop's regime
-        # (+1/-1 target saturated open/shut, +2/-2 at the rate limit opening/closing, 0
-        # proportional; the Jacobian keeps the feedback in a small margin outside
-        # saturation, where the loop is about to take over).
-        # The forward branches (tank -> plenum -> ambient) are orifice() written out: they
-        # run twice per wing and step; the reverse ones are rare and call it.
-        if pt >= p:
-            pr = p / pt
-            if pr <= prc:
-                gv, dgv = kv * pt * psic, 0.0
-            else:
-                d = 1.0 - pr
-                if d < band:
-                    d2 = d * d
-                    gv, dgv = kv * pt * (c1 + c3 * d2) * d, -kv * (c1 + c3x3 * d2)
-                else:
-                    a = pr**ig
-                    psi = sqrt(jet * a * (a - pr))
-                    gv, dgv = kv * pt * psi, kv * (jet_ig2 * a * a / pr - jet_ig1 * a) / (2.0 * psi)
-        else:
-            gv, _, dgv = orifice(p, pt, kv)
-            gv, dgv = -gv, -dgv
-        if p > p1:
-            pr = p1 / p
-            if pr <= prc:
-                gs, dgs = ks * p * psic, ks * psic
-                if conv:
-                    # Choked convergent slot: F = Cd A ((1 + g) p* - p1), linear in p.
-                    kap, dkap = cda_s * (g1prc * p - p1) * iqs, cda_s * g1prc * iqs
-                elif bern:
-                    vj = sqrt(rb * (p - p1))
-                    kap, dkap = gs * vj * iqs, (dgs * vj + gs * rb / (2.0 * vj)) * iqs
-                else:
-                    x = pr**expj
-                    vj = sqrt(jet * rt * (1.0 - x))
-                    kap, dkap = gs * vj * iqs, (dgs * vj + gs * rt * x / (p * vj)) * iqs
-            else:
-                d = 1.0 - pr
-                if d < band:
-                    d2 = d * d
-                    psi = (c1 + c3 * d2) * d
-                    dpsi = -(c1 + c3x3 * d2)
-                else:
-                    a = pr**ig
-                    psi = sqrt(jet * a * (a - pr))
-                    dpsi = (jet_ig2 * a * a / pr - jet_ig1 * a) / (2.0 * psi)
-                gs, dgs = ks * p * psi, ks * (psi - pr * dpsi)
-                if bern:
-                    vj = sqrt(rb * (p - p1))
-                    kap, dkap = gs * vj * iqs, (dgs * vj + gs * rb / (2.0 * vj)) * iqs
-                else:
-                    # Unchoked, the convergent jet leaves at ambient pressure: isentropic.
-                    x = pr**expj
-                    if x < 1.0:
-                        vj = sqrt(jet * rt * (1.0 - x))
-                        kap, dkap = gs * vj * iqs, (dgs * vj + gs * rt * x / (p * vj)) * iqs
-                    else:
-                        kap = dkap = 0.0
-        else:
-            gs, dgs, _ = orifice(p1, p, ks)
-            gs, kap, dkap = -gs, 0.0, 0.0
-        if svm:
-            r = kc * (c - uo * kap)
-            dp = rv * (uc * gv - uo * gs)
-            a = rv * (uc * dgv - uo * dgs)
-            b = rv * gv
-            if r >= _SAT_HI:
-                du, dd, e, reg = (1.0 - uc) * inv_tc, 0.0, -inv_tc, 1
-            elif r <= (_SAT_LO if c > 0.0 else 0.0):
-                du, dd, e, reg = -uc * inv_tc, 0.0, -inv_tc, -1
-            else:
-                tg = 0.0 if r < 0.0 else (1.0 if r > 1.0 else r)
-                du, dd, e, reg = (tg - uc) * inv_tc, -kc * uo * dkap * inv_tc, -inv_tc, 0
-        else:
-            r = kc * (c - uc * kap)
-            dp = rv * (uo * gv - uc * gs)
-            a = rv * (uo * dgv - uc * dgs)
-            b = -rv * gs
-            if r >= _SAT_HI:
-                du, dd, e, reg = (1.0 - uc) * inv_tc, 0.0, -inv_tc, 1
-            elif r <= (_SAT_LO if c > 0.0 else 0.0):
-                du, dd, e, reg = -uc * inv_tc, 0.0, -inv_tc, -1
-            else:
-                tg = 0.0 if r < 0.0 else (1.0 if r > 1.0 else r)
-                e = -(1.0 + kc * kap) * inv_tc
-                du, dd, reg = (tg - uc) * inv_tc, -kc * uc * dkap * inv_tc, 0
-        # The actuator's speed limit: a constant rate, with no feedback while it binds
-        # (except in a small margin, where the lag is about to take over).
-        if du > rate_c:
-            if du > rate_hi:
-                du, dd, e, reg = rate_c, 0.0, 0.0, 2
-            else:
-                du = rate_c
-        elif du < -rate_c:
-            if du < -rate_hi:
-                du, dd, e, reg = -rate_c, 0.0, 0.0, -2
-            else:
-                du = -rate_c
-        return dp, du, a, b, dd, e, gv, gs, kap, dgv, dgs, reg
-
-    def attempt(p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth):
-        # One exponential Rosenbrock-Euler step of length hh from (p, uc) with F, J = f.
-        # Returns the end state, F there, the piece's valve and slot masses, and whether
-        # the error estimate h/2 phi1(hJ) R (R the nonlinear remainder) asks for splitting.
-        dp, du, a, b, dd, e = f[0], f[1], f[2], f[3], f[4], f[5]
-        z00, z01, z10, z11 = hh * a, hh * b, hh * dd, hh * e
-        a1, b1, a2, b2 = phi(z00, z01, z10, z11)
-        v0, v1 = hh * dp, hh * du
-        mv0, mv1 = z00 * v0 + z01 * v1, z10 * v0 + z11 * v1
-        pe = p + a1 * v0 + b1 * mv0
-        ue = uc + a1 * v1 + b1 * mv1
-        ue = 0.0 if ue < 0.0 else (1.0 if ue > 1.0 else ue)
-        split = depth < _MAX_DEPTH
-        if pe > 0.0:
-            f1 = ev(pe, ue, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv)
-            dx0, dx1 = pe - p, ue - uc
-            r0 = f1[0] - dp - (a * dx0 + b * dx1)
-            r1 = f1[1] - du - (dd * dx0 + e * dx1)
-            e0 = 0.5 * hh * (a1 * r0 + b1 * (z00 * r0 + z01 * r1))
-            e1 = 0.5 * hh * (a1 * r1 + b1 * (z10 * r0 + z11 * r1))
-            split = split and (abs(e0) > _TOL_P * (p if p > pe else pe) or abs(e1) > _TOL_U)
-        elif split:
-            return pe, ue, f, 0.0, 0.0, True
-        else:
-            # Far outside the linearisation and no splitting left: keep the pressure.
-            pe = p
-            f1 = ev(pe, ue, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv)
-        # Orifice masses over the piece from the linearised trajectory,
-        # int (x - x0) dt = hh^2 phi2(hh J) F = hh (a2 v + b2 M v): exact for linear dynamics,
-        # so a fast transient at the start of the step is integrated, not trapezoided.
-        y0 = hh * (a2 * v0 + b2 * mv0)
-        y1 = hh * (a2 * v1 + b2 * mv1)
-        gv, gs = f[6], f[7]
-        if svm:
-            vi = uc * (hh * gv + f[9] * y0) + gv * y1
-            si = uo * (hh * gs + f[10] * y0)
-        else:
-            vi = uo * (hh * gv + f[9] * y0)
-            si = uc * (hh * gs + f[10] * y0) + gs * y1
-        return pe, ue, f1, vi, si, split
-
-    def ere(p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth):
-        # attempt(), split recursively while its error estimate asks for it.
-        out = attempt(p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth)
-        if not out[5]:
-            return out
-        return pieces(p, uc, f, out[2], uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth)
-
-    def pieces(p, uc, f, f1, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hh, depth):
-        # Redo a rejected piece as two: split where the Cmu loop leaves its rate limit or
-        # its saturation inside the piece, else in halves.
-        ha = hb = 0.5 * hh
-        reg = f[11]
-        kap = f[8]
-        if reg == 2 or reg == -2:
-            # At the rate limit the opening is an exact ramp; it ends where the lag asks
-            # for less, |target - u| = rate tau (kap frozen; for EAM/VAM the target falls
-            # as the slot opens, clipped to [0, 1]).
-            sig = 1.0 if reg > 0 else -1.0
-            if svm:
-                tg = kc * (c - uo * kap)
-                tg = 0.0 if tg < 0.0 else (1.0 if tg > 1.0 else tg)
-                u_b = tg - sig * lim_c
-            else:
-                u_b = (kc * c - sig * lim_c) / (1.0 + kc * kap)
-                tg = kc * (c - u_b * kap)
-                if tg > 1.0:
-                    u_b = 1.0 - sig * lim_c
-                elif tg < 0.0:
-                    u_b = -sig * lim_c
-            th = (u_b - uc) / (sig * rate_c * hh)
-            if 0.0 < th < 1.0:
-                ha, hb = th * hh, (1.0 - th) * hh
-        elif reg and not svm and f1[11] != reg and kap > 0.0:
-            # The slot loop leaves saturation inside the piece: while saturated the
-            # opening is an exact exponential, so split where it meets the boundary
-            # r = 1 or r = 0 (Cmu = u kap, kap frozen) instead of halving blindly.
-            tg = 1.0 if reg > 0 else 0.0
-            u_b = (c - tg / kc) / kap
-            q = (uc - tg) / (u_b - tg) if u_b != tg else 0.0
-            if q > 1.0:
-                th = math.log(q) / (inv_tc * hh)
-                if 0.0 < th < 1.0:
-                    ha, hb = th * hh, (1.0 - th) * hh
-        depth += 1
-        pm, um, fm, va, sa, _ = ere(p, uc, f, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, ha, depth)
-        pe, ue, f1, vb, sb, _ = ere(pm, um, fm, uo, c, pt, p1, rt, kv, ks, iqs, rb, rv, hb, depth)
-        return pe, ue, f1, va + vb, sa + sb, False
-
-    def idle(m0, p0, uo, pt, p1, rt, kv, ks, iqs, rb, rv, h):
-        # A commandless wing whose Cmu-loop opening is shut: a scalar plenum equation
-        # (drain through the slot for SVM, equalisation with the tank otherwise), stepped
-        # by the scalar exponential Rosenbrock-Euler step. None if its error is too large.
-        pr = p1 if svm else pt
-        d0 = p0 - pr
-        if -_LIN * pr < d0 < _LIN * pr:
-            # Within 1e-4 of equalising: the (cubic) band law is linear to 1e-9, G = k c1,
-            # and the exponential relaxation towards the reservoir is exact.
-            lam = rv * uo * (ks if svm else kv) * c1
-            d1 = d0 * exp(-h * lam)
-            pe = pr + d1
-            m1 = pe / rv
-            if svm:
-                # jet_kap written out (unchoked this close to ambient): every step of an
-                # idle SVM wing comes here.
-                if d1 > 0.0:
-                    if bern:
-                        vj = sqrt(rb * d1)
-                    else:
-                        dl = d1 / pe  # 1 - p1/pe; (1 - (p1/pe)^expj) by its series
-                        vj = sqrt(jet * rt * expj * dl * (1.0 + 0.5 * (1.0 - expj) * dl))
-                    cmu1 = uo * ks * c1 * d1 * vj * iqs
-                else:
-                    cmu1 = 0.0
-                return m1, 0.0, m0 - m1, cmu1, pe
-            return m1, m1 - m0, 0.0, 0.0, pe
-        if svm:
-            if p1 <= prc * p0:
-                # Choked drain: dp/dt = -(rv uo ks psi*) p, linear, so exact while choked.
-                pe = p0 * exp(-h * rv * uo * ks * psic)
-                if p1 <= prc * pe:
-                    m1 = pe / rv
-                    cmu1 = uo * jet_kap(pe, ks * pe * psic, p1, rt, iqs, rb)
-                    return m1, 0.0, m0 - m1, cmu1, pe
-        elif p0 <= prc * pt:
-            # Choked feed from the tank: the inflow does not depend on the plenum pressure.
-            pe = p0 + h * rv * uo * kv * pt * psic
-            if pe <= prc * pt:
-                m1 = pe / rv
-                return m1, m1 - m0, 0.0, 0.0, pe
-        if svm:
-            if p0 > p1:
-                g, _, dg = orifice(p0, p1, ks)
-            else:
-                g, dg, _ = orifice(p1, p0, ks)
-                g = -g
-            k = -rv * uo
-        elif pt >= p0:
-            g, dg, _ = orifice(pt, p0, kv)
-            k = rv * uo
-        else:
-            g, _, dg = orifice(p0, pt, kv)
-            g, dg, k = -g, -dg, rv * uo
-        f0, lam = k * g, k * dg
-        z = h * lam
-        ph = 1.0 + z * (0.5 + z / 6.0) if -1.0e-5 < z < 1.0e-5 else expm1(z) / z
-        pe = p0 + ph * h * f0
+    kpv, pset_g = k[C_KPV], k[C_PSET_G]
+    rv = rt / k[C_VOL]
+    p0 = m0 * rv
+    if vam:
+        tgo = kpv * (p1 + pset_g - p0)
+        tgo = 0.0 if tgo < 0.0 else (1.0 if tgo > 1.0 else tgo)
+    else:
+        tgo = 1.0
+    # Mean of the other opening over the step (its target held at tgo).
+    if -lim_o <= tgo - uo0 <= lim_o:
+        ubar = tgo + (uo0 - tgo) * fo
+    else:
+        ubar = lag_step(uo0, tgo, 0.0, h, tau_o, rate_o)[1]
+    idle, m1, vi, si, cmu1, pe = False, 0.0, 0.0, 0.0, 0.0, 0.0
+    if c == 0.0 and uc0 == 0.0:
+        idle, m1, vi, si, cmu1, pe = _idle(m0, p0, ubar, pt, p1, rt, kv, ks, iqs, rb, rv, h, k)
+    if idle:
+        ue = 0.0
+        kap = dgv = dgs = 0.0
+    else:
+        f0 = _ev(p0, uc0, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv, k)
+        pe, ue, f1, vi, si, split = _attempt(
+            p0, uc0, f0, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv, h, 0, k
+        )
+        if split:
+            pe, ue, f1, vi, si = _pieces(
+                p0, uc0, f0, f1, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv, h, k
+            )
+        kap, dgv, dgs = f1[8], f1[9], f1[10]
+        if c == 0.0 and ue < _U_SNAP:
+            # Commandless: the opening decays towards exactly 0; close it when it is
+            # this small so the wing can take the scalar path.
+            ue = 0.0
+        # A plenum fed by the tank and drained to ambient stays within their pressures.
         lo = p0 if p0 < p1 else p1
         lo = lo if lo < pt else pt
         hi = p0 if p0 > p1 else p1
         hi = hi if hi > pt else pt
         pe = lo if pe < lo else (hi if pe > hi else pe)
-        if svm:
-            if pe > p1:
-                g1 = orifice(pe, p1, ks)[0]
-                cmu1 = uo * jet_kap(pe, g1, p1, rt, iqs, rb)
-            else:
-                g1 = -orifice(p1, pe, ks)[0]
-                cmu1 = 0.0
-        else:
-            g1 = orifice(pt, pe, kv)[0] if pt >= pe else -orifice(pe, pt, kv)[0]
-            cmu1 = 0.0
-        err = 0.5 * h * ph * (k * g1 - f0 - lam * (pe - p0))
-        if (err if err > 0.0 else -err) > _TOL_P * (p0 if p0 > pe else pe):
-            return None
         m1 = pe / rv
-        if svm:
-            return m1, 0.0, m0 - m1, cmu1, pe
-        return m1, m1 - m0, 0.0, cmu1, pe
-
-    def kernel(m0, uc0, uo0, c, pt, p1, rt, kv, ks, iqs, rb, h, eo, fo):
-        rv = rt / vol
-        p0 = m0 * rv
-        if vam:
-            tgo = kpv * (p1 + pset_g - p0)
-            tgo = 0.0 if tgo < 0.0 else (1.0 if tgo > 1.0 else tgo)
-        else:
-            tgo = 1.0
-        # Mean of the other opening over the step (its target held at tgo).
-        if -lim_o <= tgo - uo0 <= lim_o:
-            ubar = tgo + (uo0 - tgo) * fo
-        else:
-            ubar = lag(uo0, tgo, 0.0, h, tau_o, rate_o)[1]
-        out = None
-        if c == 0.0 and uc0 == 0.0:
-            out = idle(m0, p0, ubar, pt, p1, rt, kv, ks, iqs, rb, rv, h)
-        if out is not None:
-            m1, vi, si, cmu1, pe = out
-            ue = 0.0
-        else:
-            f0 = ev(p0, uc0, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv)
-            pe, ue, f1, vi, si, split = attempt(
-                p0, uc0, f0, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv, h, 0
-            )
-            if split:
-                pe, ue, f1, vi, si, _ = pieces(
-                    p0, uc0, f0, f1, ubar, c, pt, p1, rt, kv, ks, iqs, rb, rv, h, 0
-                )
-            if c == 0.0 and ue < _U_SNAP:
-                # Commandless: the opening decays towards exactly 0; close it when it is
-                # this small so the wing can take the scalar path.
-                ue = 0.0
-            # A plenum fed by the tank and drained to ambient stays within their pressures.
-            lo = p0 if p0 < p1 else p1
-            lo = lo if lo < pt else pt
-            hi = p0 if p0 > p1 else p1
-            hi = hi if hi > pt else pt
-            pe = lo if pe < lo else (hi if pe > hi else pe)
-            m1 = pe / rv
-        if vam:
-            # Corrector: the pressure loop's target moves linearly from tgo to tg1.
-            tg1 = kpv * (p1 + pset_g - pe)
-            tg1 = 0.0 if tg1 < 0.0 else (1.0 if tg1 > 1.0 else tg1)
-            uo1 = tg1 + (uo0 - tgo) * eo - (tg1 - tgo) * fo
-            # The error target - u is monotone along the lag, so checking both ends
-            # shows whether the rate limit bound anywhere in the step.
-            if not (-lim_o <= tgo - uo0 <= lim_o and -lim_o <= tg1 - uo1 <= lim_o):
-                uo1 = lag(uo0, tgo, (tg1 - tgo) / h, h, tau_o, rate_o)[0]
-            uo1 = 0.0 if uo1 < 0.0 else (1.0 if uo1 > 1.0 else uo1)
-        elif -lim_o <= tgo - uo0 <= lim_o:
-            uo1 = tgo + (uo0 - tgo) * eo
-        else:
-            uo1 = lag(uo0, tgo, 0.0, h, tau_o, rate_o)[0]
-        if out is not None:
-            return m1, ue, uo1, vi, si, cmu1, pe
-        cmu1 = (uo1 if svm else ue) * f1[8]
-        # Close the plenum balance exactly: the residual goes to the orifices in
-        # proportion to their conductances, i.e. to the flow that is the most sensitive to
-        # the plenum pressure (a near-equalised valve), never to a shut orifice.
-        res = (m1 - m0) - (vi - si)
-        if svm:
-            cv, cs = ue * f1[9], uo1 * f1[10]
-        else:
-            cv, cs = uo1 * f1[9], ue * f1[10]
-        cv = cv if cv > 0.0 else -cv
-        cs = cs if cs > 0.0 else -cs
-        w = cv / (cv + cs) if cv + cs > 0.0 else 0.5
-        vi += res * w
-        si = vi - (m1 - m0)
-        return m1, ue, uo1, vi, si, cmu1 if cmu1 > 0.0 else 0.0, pe
-
-    return kernel
+    if vam:
+        # Corrector: the pressure loop's target moves linearly from tgo to tg1.
+        tg1 = kpv * (p1 + pset_g - pe)
+        tg1 = 0.0 if tg1 < 0.0 else (1.0 if tg1 > 1.0 else tg1)
+        uo1 = tg1 + (uo0 - tgo) * eo - (tg1 - tgo) * fo
+        # The error target - u is monotone along the lag, so checking both ends
+        # shows whether the rate limit bound anywhere in the step.
+        if not (-lim_o <= tgo - uo0 <= lim_o and -lim_o <= tg1 - uo1 <= lim_o):
+            uo1 = lag_step(uo0, tgo, (tg1 - tgo) / h, h, tau_o, rate_o)[0]
+        uo1 = 0.0 if uo1 < 0.0 else (1.0 if uo1 > 1.0 else uo1)
+    elif -lim_o <= tgo - uo0 <= lim_o:
+        uo1 = tgo + (uo0 - tgo) * eo
+    else:
+        uo1 = lag_step(uo0, tgo, 0.0, h, tau_o, rate_o)[0]
+    if idle:
+        return m1, ue, uo1, vi, si, cmu1, pe
+    cmu1 = (uo1 if svm else ue) * kap
+    # Close the plenum balance exactly: the residual goes to the orifices in
+    # proportion to their conductances, i.e. to the flow that is the most sensitive to
+    # the plenum pressure (a near-equalised valve), never to a shut orifice.
+    res = (m1 - m0) - (vi - si)
+    if svm:
+        cv, cs = ue * dgv, uo1 * dgs
+    else:
+        cv, cs = uo1 * dgv, ue * dgs
+    cv = cv if cv > 0.0 else -cv
+    cs = cs if cs > 0.0 else -cs
+    w = cv / (cv + cs) if cv + cs > 0.0 else 0.5
+    vi += res * w
+    si = vi - (m1 - m0)
+    return m1, ue, uo1, vi, si, cmu1 if cmu1 > 0.0 else 0.0, pe

@@ -22,6 +22,13 @@ flight's step; within 0.5 s of such a crossing the next of its kind is interpola
 linearly in its step, so an output hovering at a level costs little).
 :func:`systems.afc.merit.actuation_periods` uses those times for the rise and the useful
 window.
+
+The step is compiled (numba, :mod:`systems.jit`): :func:`system_step` and the wing
+kernel (:func:`systems.afc.kernel.wing_step`) work on a float state array laid out in
+:mod:`systems.afc.layout` (the recorded signals first, so that a history row is one slice)
+and an array of constants; the events a step reports (validity limits, level crossings,
+overpressures, refused values) are handled in Python, off the hot path.
+:class:`AfcStepper` shows every state value as a read-only attribute.
 """
 
 from __future__ import annotations
@@ -31,8 +38,100 @@ import warnings
 from collections.abc import MutableSequence
 from typing import Any
 
+import numpy as np
+
 from .constants import CV_AIR, GAMMA, PSI_PA, R_AIR, REFERENCE_P1_PA, REFERENCE_T1_K
-from .kernel import make_wing_kernel
+from systems.jit import jit
+from .kernel import fill_wing_constants, wing_step
+from .layout import (
+    C_CAP,
+    C_CDA_S,
+    C_CDA_V,
+    C_CUT_IN_G,
+    C_CUT_OUT_G,
+    C_ETA0,
+    C_ETA1,
+    C_ETA2,
+    C_G_IN,
+    C_G_OUT,
+    C_G_TANK,
+    C_K,
+    C_OVER_G,
+    C_P1_UNREACHABLE,
+    C_POWER,
+    C_PR_FIT,
+    C_RELIEF_G,
+    C_S_REF,
+    C_SVM,
+    C_TAU_O,
+    C_V_T,
+    C_WK,
+    EV_BAD_RESULT,
+    EV_BAD_TANK_T,
+    EV_BEYOND_FIT,
+    EV_CANNOT_STOP,
+    EV_CROSSING,
+    EV_OVERPRESSURE,
+    N_CONST,
+    N_SIGNALS,
+    N_STATE,
+    S_ACT_CMD,
+    S_CMD,
+    S_CMD_PORT,
+    S_CMD_STBD,
+    S_CMU_DIR,
+    S_CMU_PORT,
+    S_CMU_STBD,
+    S_COMP_ON,
+    S_DT,
+    S_ENERGY,
+    S_EO,
+    S_EXTRAP_TIME,
+    S_FAILED,
+    S_FLAGGED,
+    S_FO,
+    S_HEAD_E_OFF,
+    S_HEAD_E_ON,
+    S_M_AIR,
+    S_M_COMP_IN,
+    S_M_PORT,
+    S_M_RELIEF,
+    S_M_SLOT_OUT,
+    S_M_STBD,
+    S_M_TANK,
+    S_MAX_PR,
+    S_MDOT_COMP,
+    S_MDOT_PORT,
+    S_MDOT_STBD,
+    S_NO_DELIVERY_TIME,
+    S_ON_TIME,
+    S_OVER_COUNT,
+    S_OVER_PORT,
+    S_OVER_STBD,
+    S_P1,
+    S_P_PORT,
+    S_P_STBD,
+    S_P_TANK,
+    S_T1,
+    S_T_HEAD,
+    S_T_TANK,
+    S_TIME,
+    S_US_PORT,
+    S_US_STBD,
+    S_UV_PORT,
+    S_UV_STBD,
+    S_X_AC,
+    S_X_BAD,
+    S_X_ENV,
+    S_X_H,
+    S_X_PORT,
+    S_X_SIGN,
+    S_X_STBD,
+    S_X_T0,
+    S_X_Y0,
+    S_X_Y1,
+    SIGNAL_NAMES,
+)
 from .merit import RISE_LEVEL, USEFUL_LEVEL, LevelCrossing
 from .model import AfcState, idle_state
 from .params import AfcParams, Metering
@@ -46,37 +145,7 @@ from .validity import (
     eta_message,
 )
 
-SIGNAL_NAMES: tuple[str, ...] = (
-    "time_s",
-    "cmd_directional_cmu",
-    "cmd_cmu_port",
-    "cmd_cmu_stbd",
-    "cmu_port",
-    "cmu_stbd",
-    "cmu_directional",
-    "p1_pa",
-    "p_tank_pa",
-    "p_plenum_port_pa",
-    "p_plenum_stbd_pa",
-    "u_valve_port",
-    "u_valve_stbd",
-    "u_slot_port",
-    "u_slot_stbd",
-    "compressor_on",
-    "mdot_compressor_kg_s",
-    "t_head_k",
-    "t_tank_k",
-    "mdot_slot_port_kg_s",
-    "mdot_slot_stbd_kg_s",
-    "overpressure_count",
-    "m_air_kg",
-    "m_compressor_in_kg",
-    "m_slot_out_kg",
-    "m_relief_vented_kg",
-    "compressor_on_time_s",
-    "compressor_energy_j",
-)
-"""Names (with units) of :meth:`AfcStepper.signal_values`, in order."""
+__all__ = ["SIGNAL_NAMES", "AfcStepper", "recorded_step", "system_step"]
 
 _CROSSING_PIECES = 16
 """A step with a level crossing is re-integrated in this many pieces to find it."""
@@ -84,6 +153,209 @@ _CROSSING_BISECTIONS = 10
 """Then bisected this many times inside the first piece that reached the level."""
 _REFINE_GAP_S = 0.5
 """Within this time after a re-integrated crossing of a kind, the next one is interpolated [s]."""
+
+
+@jit
+def system_step(
+    s: np.ndarray,
+    k: np.ndarray,
+    cmd: float,
+    p1_pa: float,
+    t1_k: float,
+    qbar_pa: float,
+    h: float,
+) -> tuple[int, float, float]:
+    """Advance the state ``s`` by ``h`` with the inputs held (``k``: the constants).
+
+    The inputs are checked by the caller (:meth:`AfcStepper.advance`), and ``h`` is the
+    step the factors ``s[S_EO]``... were computed for. Returns the events of the step
+    (``EV_*`` bits of :mod:`systems.afc.layout`) and each side's Cmu at its end. After
+    ``EV_BAD_RESULT`` or ``EV_BAD_TANK_T`` the step was not completed (the offending values
+    are in ``s[S_X_BAD:]``).
+    """
+    ev = 0
+    s[S_X_T0] = s[S_TIME]
+    rt1 = R_AIR * t1_k
+    t_t = s[S_T_TANK]
+    rt = R_AIR * t_t
+    v_t = k[C_V_T]
+    # Relief valve: a tank above the relief pressure (ambient changed) vents down to it.
+    m_relief = (p1_pa + k[C_RELIEF_G]) * v_t / rt
+    m_t = s[S_M_TANK]
+    if m_t > m_relief:
+        s[S_M_RELIEF] += m_t - m_relief
+        m_t = m_relief
+    p_t = m_t * rt / v_t
+    on = s[S_COMP_ON] != 0.0
+    if s[S_FAILED] != 0.0:
+        on = False
+    elif on:
+        if p_t >= p1_pa + k[C_CUT_OUT_G]:
+            on = False
+    elif p_t < p1_pa + k[C_CUT_IN_G]:
+        on = True
+    if on:
+        # physics.compressor_mass_flow and discharge_temperature, inlined.
+        cap = p1_pa / rt1 * k[C_CAP]
+        pr_c = p_t / p1_pa
+        x = pr_c ** k[C_K] if pr_c > 1.0 else 1.0
+        # x - 1 can round to zero for a pressure ratio a few ulp above 1: the flow
+        # formula diverges there and the displacement cap is the answer.
+        if x > 1.0:
+            c2, c1, c0 = k[C_ETA2], k[C_ETA1], k[C_ETA0]
+            eta = (c2 * pr_c + c1) * pr_c + c0
+            mdc = eta * k[C_WK] / (rt1 * (x - 1.0)) if eta > 0.0 else 0.0
+            if mdc > cap:
+                mdc = cap
+            if pr_c > s[S_MAX_PR]:
+                s[S_MAX_PR] = pr_c
+            if pr_c > k[C_PR_FIT]:
+                s[S_EXTRAP_TIME] += h
+                ev |= EV_BEYOND_FIT
+        else:
+            x = 1.0
+            mdc = cap
+        if mdc * h > m_relief - m_t:
+            mdc = (m_relief - m_t) / h if m_relief > m_t else 0.0
+        if p1_pa <= k[C_P1_UNREACHABLE]:
+            s[S_NO_DELIVERY_TIME] += h
+            ev |= EV_CANNOT_STOP
+        # A validity limit is reported the first time only (it is flagged once).
+        ev &= ~int(s[S_FLAGGED])
+        g_in, g_out = k[C_G_IN], k[C_G_OUT]
+        t_inf = (g_in * t1_k * x + g_out * t1_k) / (g_in + g_out)
+        s[S_T_HEAD] = t_inf + (s[S_T_HEAD] - t_inf) * s[S_HEAD_E_ON]
+        s[S_ON_TIME] += h
+        s[S_ENERGY] += k[C_POWER] * h
+    else:
+        mdc = 0.0
+        s[S_T_HEAD] = t1_k + (s[S_T_HEAD] - t1_k) * s[S_HEAD_E_OFF]
+    s[S_COMP_ON] = 1.0 if on else 0.0
+    s[S_MDOT_COMP] = mdc
+
+    if cmd >= 0.0:
+        c_port, c_stbd = cmd, 0.0
+    else:
+        c_port, c_stbd = 0.0, -cmd
+    isq = 1.0 / math.sqrt(rt)
+    kv, ks = k[C_CDA_V] * isq, k[C_CDA_S] * isq
+    iqs = 1.0 / (qbar_pa * k[C_S_REF])
+    rb = 2.0 * rt1 / p1_pa
+    eo, fo = s[S_EO], s[S_FO]
+    m_p0, m_s0 = s[S_M_PORT], s[S_M_STBD]
+    # The wing kernel's openings: the one in the Cmu loop first.
+    svm = k[C_SVM] != 0.0
+    if svm:
+        uc_p, uo_p, uc_s, uo_s = s[S_UV_PORT], s[S_US_PORT], s[S_UV_STBD], s[S_US_STBD]
+    else:
+        uc_p, uo_p, uc_s, uo_s = s[S_US_PORT], s[S_UV_PORT], s[S_US_STBD], s[S_UV_STBD]
+    m_p, ucp, uop, v_p, s_p, cmu_p, pp = wing_step(
+        m_p0, uc_p, uo_p, c_port, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo, k
+    )
+    m_s, ucs, uos, v_s, s_s, cmu_s, ps = wing_step(
+        m_s0, uc_s, uo_s, c_stbd, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo, k
+    )
+    # Tank: mass exactly; energy (in units of c_v) with the delivery entering at ambient
+    # temperature and the valves' outflow leaving at the tank temperature averaged over
+    # the step (trapezoidal), then the heat exchange's exact relaxation.
+    m_out = v_p + v_s
+    m_t1 = m_t + mdc * h - m_out
+    chk = m_t1 + m_p + m_s + cmu_p + cmu_s
+    if chk - chk != 0.0 or m_t1 <= 0.0:
+        s[S_X_BAD] = m_t1
+        s[S_X_BAD + 1] = m_p
+        s[S_X_BAD + 2] = m_s
+        s[S_X_BAD + 3] = cmu_p
+        s[S_X_BAD + 4] = cmu_s
+        return ev | EV_BAD_RESULT, 0.0, 0.0
+    g_out = 0.5 * GAMMA * m_out
+    t_t1 = (m_t * t_t + GAMMA * t1_k * mdc * h - g_out * t_t) / (m_t1 + g_out)
+    x = h * k[C_G_TANK] / m_t1
+    # exp(-x) by its series while x is small (a full tank: x ~ 2e-4 per step; error
+    # x^4/24 < 5e-14), the exponential itself otherwise.
+    ex = 1.0 - x * (1.0 - x * (0.5 - x / 6.0)) if x < 1.0e-3 else math.exp(-x)
+    t_t1 = t1_k + (t_t1 - t1_k) * ex
+    if not t_t1 > 0.0:
+        s[S_X_BAD] = t_t1
+        return ev | EV_BAD_TANK_T, 0.0, 0.0
+
+    cmu_dir = cmu_p - cmu_s
+    if cmd != 0.0:
+        # Did the output cross a figure-of-merit level inside the step? The levels are
+        # fractions of the command the actuation started with (as in merit).
+        if s[S_CMD] == 0.0:
+            s[S_ACT_CMD] = cmd
+        c = s[S_ACT_CMD]
+        if c > 0.0:
+            y0, y1, ac = s[S_CMU_DIR], cmu_dir, c
+        else:
+            y0, y1, ac = -s[S_CMU_DIR], -cmu_dir, -c
+        lr = RISE_LEVEL * ac
+        if y0 < lr or y1 < lr:
+            lu = USEFUL_LEVEL * ac
+            if (y0 < lr <= y1) or (y0 < lu <= y1) or (y1 < lu <= y0):
+                # Keep what timing the crossings needs: each wing's kernel state at the
+                # step's start, the kernel's frozen inputs, the output at both ends.
+                s[S_X_PORT], s[S_X_PORT + 1] = m_p0, uc_p
+                s[S_X_PORT + 2], s[S_X_PORT + 3] = uo_p, c_port
+                s[S_X_STBD], s[S_X_STBD + 1] = m_s0, uc_s
+                s[S_X_STBD + 2], s[S_X_STBD + 3] = uo_s, c_stbd
+                s[S_X_ENV], s[S_X_ENV + 1], s[S_X_ENV + 2] = p_t, p1_pa, rt
+                s[S_X_ENV + 3], s[S_X_ENV + 4] = kv, ks
+                s[S_X_ENV + 5], s[S_X_ENV + 6] = iqs, rb
+                s[S_X_H], s[S_X_Y0], s[S_X_Y1], s[S_X_AC] = h, y0, y1, ac
+                s[S_X_SIGN] = 1.0 if c > 0.0 else -1.0
+                ev |= EV_CROSSING
+
+    s[S_M_TANK] = m_t1
+    s[S_T_TANK] = t_t1
+    s[S_M_PORT], s[S_M_STBD] = m_p, m_s
+    if svm:
+        s[S_UV_PORT], s[S_US_PORT], s[S_UV_STBD], s[S_US_STBD] = ucp, uop, ucs, uos
+    else:
+        s[S_US_PORT], s[S_UV_PORT], s[S_US_STBD], s[S_UV_STBD] = ucp, uop, ucs, uos
+    s[S_M_COMP_IN] += mdc * h
+    s[S_M_SLOT_OUT] += s_p + s_s
+    s[S_MDOT_PORT] = s_p / h
+    s[S_MDOT_STBD] = s_s / h
+    s[S_P_TANK] = m_t1 * R_AIR * t_t1 / v_t
+    s[S_P_PORT], s[S_P_STBD] = pp, ps
+    s[S_P1], s[S_T1] = p1_pa, t1_k
+    s[S_CMD] = cmd
+    s[S_CMD_PORT], s[S_CMD_STBD] = c_port, c_stbd
+    s[S_CMU_PORT], s[S_CMU_STBD] = cmu_p, cmu_s
+    s[S_CMU_DIR] = cmu_dir
+    s[S_M_AIR] = m_t1 + m_p + m_s
+    s[S_TIME] += h
+    p_over = p1_pa + k[C_OVER_G]
+    if (pp > p_over) != (s[S_OVER_PORT] != 0.0) or (ps > p_over) != (s[S_OVER_STBD] != 0.0):
+        ev |= EV_OVERPRESSURE
+    return ev, cmu_p, cmu_s
+
+
+@jit
+def recorded_step(
+    s: np.ndarray,
+    k: np.ndarray,
+    history: np.ndarray,
+    row: int,
+    cmd: float,
+    p1_pa: float,
+    t1_k: float,
+    qbar_pa: float,
+    h: float,
+) -> tuple[int, float, float, float, float]:
+    """:func:`system_step` after copying the signals at the step's start into
+    ``history[row]``; also returns the tank's gauge pressure [Pa] and the compressor's
+    state (0/1) at the end."""
+    history[row, :] = s[:N_SIGNALS]
+    ev, cmu_p, cmu_s = system_step(s, k, cmd, p1_pa, t1_k, qbar_pa, h)
+    return ev, cmu_p, cmu_s, s[S_P_TANK] - s[S_P1], s[S_COMP_ON]
+
+
+def _value(i: int, doc: str) -> Any:
+    # A read-only attribute showing state entry i.
+    return property(lambda self: float(self._s[i]), doc=doc)
 
 
 class AfcStepper:
@@ -116,79 +388,69 @@ class AfcStepper:
     """
 
     __slots__ = (
-        "_act_cmd",
-        "_c_cap",
-        "_c_eta",
-        "_c_k",
-        "_c_wk",
-        "_cda_s",
-        "_cda_v",
-        "_cut_in_g",
-        "_cut_out_g",
         "_dt",
-        "_eo",
-        "_failed",
-        "_fo",
-        "_g_in",
-        "_g_out",
-        "_g_tank",
         "_h_max",
-        "_head_e_off",
-        "_head_e_on",
-        "_kernel",
+        "_k",
         "_last_refined",
-        "_over_g",
-        "_over_port",
-        "_over_stbd",
-        "_p1_cut_out_unreachable",
-        "_power",
         "_pr_fit",
         "_pr_zero",
-        "_relief_g",
-        "_s_ref",
-        "_svm",
-        "_tau_o",
-        "_v_t",
-        "cmd_cmu_port",
-        "cmd_cmu_stbd",
-        "cmd_directional_cmu",
-        "cmu_directional",
-        "cmu_port",
-        "cmu_stbd",
-        "compressor_energy_j",
-        "compressor_extrapolated_time_s",
-        "compressor_no_delivery_time_s",
-        "compressor_on",
-        "compressor_on_time_s",
+        "_s",
         "level_crossings",
-        "m_compressor_in_kg",
-        "m_plenum_port_kg",
-        "m_plenum_stbd_kg",
-        "m_relief_vented_kg",
-        "m_slot_out_kg",
-        "m_tank_kg",
-        "max_compressor_pressure_ratio",
-        "mdot_compressor_kg_s",
-        "mdot_slot_port_kg_s",
-        "mdot_slot_stbd_kg_s",
-        "overpressure_count",
         "overpressure_sides",
         "overpressure_times_s",
-        "p1_pa",
-        "p_plenum_port_pa",
-        "p_plenum_stbd_pa",
-        "p_tank_pa",
         "params",
-        "t1_k",
-        "t_head_k",
-        "t_tank_k",
-        "time_s",
-        "u_slot_port",
-        "u_slot_stbd",
-        "u_valve_port",
-        "u_valve_stbd",
         "validity_flags",
     )
+
+    time_s = _value(S_TIME, "Model time [s].")
+    cmd_directional_cmu = _value(S_CMD, "Directional Cmu command of the last step [-].")
+    cmd_cmu_port = _value(S_CMD_PORT, "Port side's Cmu command [-].")
+    cmd_cmu_stbd = _value(S_CMD_STBD, "Starboard side's Cmu command [-].")
+    cmu_port = _value(S_CMU_PORT, "Port wing's Cmu [-].")
+    cmu_stbd = _value(S_CMU_STBD, "Starboard wing's Cmu [-].")
+    cmu_directional = _value(S_CMU_DIR, "cmu_port - cmu_stbd [-].")
+    p1_pa = _value(S_P1, "Ambient pressure of the last step [Pa].")
+    t1_k = _value(S_T1, "Ambient temperature of the last step [K].")
+    p_tank_pa = _value(S_P_TANK, "Tank pressure [Pa].")
+    p_plenum_port_pa = _value(S_P_PORT, "Port plenum pressure [Pa].")
+    p_plenum_stbd_pa = _value(S_P_STBD, "Starboard plenum pressure [Pa].")
+    u_valve_port = _value(S_UV_PORT, "Port supply valve opening [-].")
+    u_valve_stbd = _value(S_UV_STBD, "Starboard supply valve opening [-].")
+    u_slot_port = _value(S_US_PORT, "Port slot opening [-].")
+    u_slot_stbd = _value(S_US_STBD, "Starboard slot opening [-].")
+    mdot_compressor_kg_s = _value(S_MDOT_COMP, "Compressor delivery, step mean [kg/s].")
+    t_head_k = _value(S_T_HEAD, "Compressor head temperature [K].")
+    t_tank_k = _value(S_T_TANK, "Tank air temperature [K].")
+    mdot_slot_port_kg_s = _value(S_MDOT_PORT, "Port slot flow, step mean [kg/s].")
+    mdot_slot_stbd_kg_s = _value(S_MDOT_STBD, "Starboard slot flow, step mean [kg/s].")
+    m_air_kg = _value(S_M_AIR, "Air in the tank and both plenums [kg].")
+    m_compressor_in_kg = _value(S_M_COMP_IN, "Air the compressor delivered [kg].")
+    m_slot_out_kg = _value(S_M_SLOT_OUT, "Air the slots blew [kg].")
+    m_relief_vented_kg = _value(S_M_RELIEF, "Air the relief valve vented [kg].")
+    compressor_on_time_s = _value(S_ON_TIME, "Compressor running time [s].")
+    compressor_energy_j = _value(S_ENERGY, "Compressor electrical energy [J].")
+    m_tank_kg = _value(S_M_TANK, "Tank air mass [kg].")
+    m_plenum_port_kg = _value(S_M_PORT, "Port plenum air mass [kg].")
+    m_plenum_stbd_kg = _value(S_M_STBD, "Starboard plenum air mass [kg].")
+    max_compressor_pressure_ratio = _value(
+        S_MAX_PR, "Highest compressor pressure ratio while running [-]."
+    )
+    compressor_extrapolated_time_s = _value(
+        S_EXTRAP_TIME, "Running time above the efficiency fit's data [s]."
+    )
+    compressor_no_delivery_time_s = _value(
+        S_NO_DELIVERY_TIME, "Running time with the cut-out beyond the fit's zero [s]."
+    )
+
+    @property
+    def compressor_on(self) -> bool:
+        """Whether the compressor runs."""
+        return bool(self._s[S_COMP_ON])
+
+    @property
+    def overpressure_count(self) -> int:
+        """Plenum overpressure events so far."""
+        return int(self._s[S_OVER_COUNT])
 
     def __init__(
         self,
@@ -204,10 +466,11 @@ class AfcStepper:
         _check_ambient(p1, t1)
         if not math.isfinite(time_s):
             raise ValueError(f"time_s must be finite, got {time_s!r}")
-        self._kernel = make_wing_kernel(self.params)
+        self._s = np.zeros(N_STATE)
+        self._k = np.zeros(N_CONST)
         self._cache_constants()
         self._dt = -1.0
-        self._eo = self._fo = self._head_e_on = self._head_e_off = 0.0
+        self._s[S_DT] = -1.0
         self.set_state(idle_state(self.params, p1, t1), p1_pa=p1, t1_k=t1, time_s=time_s)
 
     # ----------------------------------------------------------------------------- state I/O
@@ -218,42 +481,38 @@ class AfcStepper:
         Events, flags and counters start afresh.
         """
         prm = self.params
-        self.time_s = float(time_s)
-        self.p1_pa, self.t1_k = p1_pa, t1_k
-        self.m_tank_kg = state.m_tank_kg
-        self.m_plenum_port_kg = state.m_plenum_port_kg
-        self.m_plenum_stbd_kg = state.m_plenum_stbd_kg
-        self.u_valve_port, self.u_valve_stbd = state.u_valve_port, state.u_valve_stbd
-        self.u_slot_port, self.u_slot_stbd = state.u_slot_port, state.u_slot_stbd
-        self.t_head_k = state.t_head_k
-        self.t_tank_k = state.t_tank_k
-        self.m_compressor_in_kg = state.m_compressor_in_kg
-        self.m_slot_out_kg = state.m_slot_out_kg
-        self.compressor_on_time_s = state.on_time_s
-        self.compressor_energy_j = state.on_time_s * prm.compressor.power_w
-        self.m_relief_vented_kg = 0.0
+        s = self._s
+        s[:N_SIGNALS] = 0.0
+        s[S_TIME] = float(time_s)
+        s[S_P1], s[S_T1] = p1_pa, t1_k
+        s[S_M_TANK] = state.m_tank_kg
+        s[S_M_PORT] = state.m_plenum_port_kg
+        s[S_M_STBD] = state.m_plenum_stbd_kg
+        s[S_UV_PORT], s[S_UV_STBD] = state.u_valve_port, state.u_valve_stbd
+        s[S_US_PORT], s[S_US_STBD] = state.u_slot_port, state.u_slot_stbd
+        s[S_T_HEAD] = state.t_head_k
+        s[S_T_TANK] = state.t_tank_k
+        s[S_M_COMP_IN] = state.m_compressor_in_kg
+        s[S_M_SLOT_OUT] = state.m_slot_out_kg
+        s[S_ON_TIME] = state.on_time_s
+        s[S_ENERGY] = state.on_time_s * prm.compressor.power_w
+        s[S_M_AIR] = state.m_tank_kg + state.m_plenum_port_kg + state.m_plenum_stbd_kg
         rt = R_AIR * state.t_tank_k
-        self.p_tank_pa = self.m_tank_kg * rt / prm.tank_volume_m3
-        self.p_plenum_port_pa = self.m_plenum_port_kg * rt / prm.plenum_volume_m3
-        self.p_plenum_stbd_pa = self.m_plenum_stbd_kg * rt / prm.plenum_volume_m3
-        self.compressor_on = (not prm.compressor_failed) and (
-            self.p_tank_pa < p1_pa + prm.effective_cut_in_psig * PSI_PA
+        s[S_P_TANK] = state.m_tank_kg * rt / prm.tank_volume_m3
+        s[S_P_PORT] = state.m_plenum_port_kg * rt / prm.plenum_volume_m3
+        s[S_P_STBD] = state.m_plenum_stbd_kg * rt / prm.plenum_volume_m3
+        on = (not prm.compressor_failed) and (
+            s[S_P_TANK] < p1_pa + prm.effective_cut_in_psig * PSI_PA
         )
-        self.cmd_directional_cmu = self.cmd_cmu_port = self.cmd_cmu_stbd = 0.0
-        self._act_cmd = 0.0
-        self.cmu_port = self.cmu_stbd = self.cmu_directional = 0.0
-        self.mdot_compressor_kg_s = 0.0
-        self.mdot_slot_port_kg_s = self.mdot_slot_stbd_kg_s = 0.0
-        self.overpressure_count = 0
+        s[S_COMP_ON] = 1.0 if on else 0.0
+        s[S_ACT_CMD] = 0.0
         self.overpressure_times_s: list[float] = []
         self.overpressure_sides: list[str] = []
         self.level_crossings: list[LevelCrossing] = []
         self._last_refined = [-math.inf, -math.inf, -math.inf]
         self.validity_flags: list[ValidityFlag] = []
-        self.max_compressor_pressure_ratio = 0.0
-        self.compressor_extrapolated_time_s = 0.0
-        self.compressor_no_delivery_time_s = 0.0
-        self._over_port = self._over_stbd = False
+        s[S_MAX_PR] = s[S_EXTRAP_TIME] = s[S_NO_DELIVERY_TIME] = 0.0
+        s[S_OVER_PORT] = s[S_OVER_STBD] = s[S_FLAGGED] = 0.0
         self._check_overpressure()
 
     @property
@@ -275,11 +534,6 @@ class AfcStepper:
         )
 
     @property
-    def m_air_kg(self) -> float:
-        """Air in the tank and both plenums [kg]."""
-        return self.m_tank_kg + self.m_plenum_port_kg + self.m_plenum_stbd_kg
-
-    @property
     def p_tank_psig(self) -> float:
         """Tank gauge pressure against the last ambient [psig]."""
         return (self.p_tank_pa - self.p1_pa) / PSI_PA
@@ -296,40 +550,11 @@ class AfcStepper:
 
     def signal_values(self) -> tuple[float, ...]:
         """The signals of :data:`SIGNAL_NAMES` (SI; booleans as 0/1), in that order."""
-        return (
-            self.time_s,
-            self.cmd_directional_cmu,
-            self.cmd_cmu_port,
-            self.cmd_cmu_stbd,
-            self.cmu_port,
-            self.cmu_stbd,
-            self.cmu_directional,
-            self.p1_pa,
-            self.p_tank_pa,
-            self.p_plenum_port_pa,
-            self.p_plenum_stbd_pa,
-            self.u_valve_port,
-            self.u_valve_stbd,
-            self.u_slot_port,
-            self.u_slot_stbd,
-            1.0 if self.compressor_on else 0.0,
-            self.mdot_compressor_kg_s,
-            self.t_head_k,
-            self.t_tank_k,
-            self.mdot_slot_port_kg_s,
-            self.mdot_slot_stbd_kg_s,
-            float(self.overpressure_count),
-            self.m_tank_kg + self.m_plenum_port_kg + self.m_plenum_stbd_kg,
-            self.m_compressor_in_kg,
-            self.m_slot_out_kg,
-            self.m_relief_vented_kg,
-            self.compressor_on_time_s,
-            self.compressor_energy_j,
-        )
+        return tuple(self._s[:N_SIGNALS].tolist())
 
     def record(self, row: MutableSequence[float]) -> None:
         """Write :meth:`signal_values` into ``row`` (e.g. ``history[k]`` of a float array)."""
-        row[:] = self.signal_values()
+        row[:] = self._s[:N_SIGNALS]
 
     def validity_report(self) -> dict[str, Any]:
         """What a run's summary needs of the validity limits (plain JSON types).
@@ -357,34 +582,34 @@ class AfcStepper:
     # ---------------------------------------------------------------------------------- step
 
     def _cache_constants(self) -> None:
-        # Hot-path constants as plain floats (attribute chains cost more than the arithmetic).
         prm = self.params
         c = prm.compressor
-        self._v_t = prm.tank_volume_m3
-        self._relief_g = c.relief_psig * PSI_PA
-        self._cut_out_g = prm.cut_out_psig * PSI_PA
-        self._cut_in_g = prm.effective_cut_in_psig * PSI_PA
-        self._over_g = prm.overpressure_psig * PSI_PA
-        self._failed = prm.compressor_failed
-        self._svm = prm.metering is Metering.SVM
-        self._s_ref = prm.s_ref_m2
-        self._cda_v = prm.supply_valve.cd_area_m2
-        self._cda_s = prm.slot.cd_area_m2
-        self._c_k = (c.polytropic_index - 1.0) / c.polytropic_index
-        self._c_wk = c.power_w * self._c_k
-        self._c_eta = c.eta_coeffs
-        self._c_cap = c.displacement_m3_s
-        self._power = c.power_w
+        k = self._k
+        k[C_V_T] = prm.tank_volume_m3
+        k[C_RELIEF_G] = c.relief_psig * PSI_PA
+        k[C_CUT_OUT_G] = prm.cut_out_psig * PSI_PA
+        k[C_CUT_IN_G] = prm.effective_cut_in_psig * PSI_PA
+        k[C_OVER_G] = prm.overpressure_psig * PSI_PA
+        k[C_S_REF] = prm.s_ref_m2
+        k[C_CDA_V] = prm.supply_valve.cd_area_m2
+        c_k = (c.polytropic_index - 1.0) / c.polytropic_index
+        k[C_K] = c_k
+        k[C_WK] = c.power_w * c_k
+        k[C_ETA2], k[C_ETA1], k[C_ETA0] = c.eta_coeffs
+        k[C_CAP] = c.displacement_m3_s
+        k[C_POWER] = c.power_w
         self._pr_fit = c.eta_fit_max_pressure_ratio
         self._pr_zero = c.eta_zero_pressure_ratio
+        k[C_PR_FIT] = self._pr_fit
         # At or below this ambient the cut-out's pressure ratio reaches the fit's zero.
-        self._p1_cut_out_unreachable = (
-            self._cut_out_g / (self._pr_zero - 1.0) if self._pr_zero > 1.0 else math.inf
+        k[C_P1_UNREACHABLE] = (
+            k[C_CUT_OUT_G] / (self._pr_zero - 1.0) if self._pr_zero > 1.0 else math.inf
         )
-        self._g_in = prm.head.conductance_in_w_k
-        self._g_out = prm.head.conductance_out_w_k
-        self._g_tank = prm.tank_conductance_w_k / CV_AIR
-        self._tau_o = prm.slot_lag_s if self._svm else prm.valve_lag_s
+        k[C_G_IN] = prm.head.conductance_in_w_k
+        k[C_G_OUT] = prm.head.conductance_out_w_k
+        k[C_G_TANK] = prm.tank_conductance_w_k / CV_AIR
+        fill_wing_constants(k, prm)  # C_SVM, C_CDA_S, C_TAU_O and the wing's own
+        self._s[S_FAILED] = 1.0 if prm.compressor_failed else 0.0
         self._h_max = MAX_STEP_S
 
     def set_compressor_failed(self, failed: bool) -> None:
@@ -395,56 +620,50 @@ class AfcStepper:
         """
         if not isinstance(failed, bool | int) or failed not in (0, 1):
             raise ValueError(f"failed must be a bool, got {failed!r}")
-        self._failed = bool(failed)
-        if self._failed:
-            self.compressor_on = False
+        self._s[S_FAILED] = 1.0 if failed else 0.0
+        if failed:
+            self._s[S_COMP_ON] = 0.0
 
     @property
     def compressor_failed(self) -> bool:
         """Whether the compressor is failed now (see :meth:`set_compressor_failed`)."""
-        return self._failed
+        return bool(self._s[S_FAILED])
 
     def _set_dt(self, dt: float) -> None:
-        tau_o = self._tau_o
-        self._eo = math.exp(-dt / tau_o)
-        self._fo = (1.0 - self._eo) * tau_o / dt
-        h = self.params.head
+        prm = self.params
+        tau_o = prm.slot_lag_s if prm.metering is Metering.SVM else prm.valve_lag_s
+        s = self._s
+        s[S_EO] = eo = math.exp(-dt / tau_o)
+        s[S_FO] = (1.0 - eo) * tau_o / dt
+        h = prm.head
         g_on = h.conductance_in_w_k + h.conductance_out_w_k
-        self._head_e_on = math.exp(-dt * g_on / h.heat_capacity_j_k)
-        self._head_e_off = math.exp(-dt * h.conductance_out_w_k / h.heat_capacity_j_k)
-        self._dt = dt
+        s[S_HEAD_E_ON] = math.exp(-dt * g_on / h.heat_capacity_j_k)
+        s[S_HEAD_E_OFF] = math.exp(-dt * h.conductance_out_w_k / h.heat_capacity_j_k)
+        s[S_DT] = self._dt = dt
 
     def _check_overpressure(self) -> None:
-        p_over = self.p1_pa + self.params.overpressure_psig * PSI_PA
-        over = self.p_plenum_port_pa > p_over
-        if over and not self._over_port:
-            self.overpressure_count += 1
-            self.overpressure_times_s.append(self.time_s)
+        s = self._s
+        p_over = s[S_P1] + self.params.overpressure_psig * PSI_PA
+        t = float(s[S_TIME])
+        over = bool(s[S_P_PORT] > p_over)
+        if over and not s[S_OVER_PORT]:
+            s[S_OVER_COUNT] += 1.0
+            self.overpressure_times_s.append(t)
             self.overpressure_sides.append("port")
-        self._over_port = over
-        over = self.p_plenum_stbd_pa > p_over
-        if over and not self._over_stbd:
-            self.overpressure_count += 1
-            self.overpressure_times_s.append(self.time_s)
+        s[S_OVER_PORT] = 1.0 if over else 0.0
+        over = bool(s[S_P_STBD] > p_over)
+        if over and not s[S_OVER_STBD]:
+            s[S_OVER_COUNT] += 1.0
+            self.overpressure_times_s.append(t)
             self.overpressure_sides.append("stbd")
-        self._over_stbd = over
+        s[S_OVER_STBD] = 1.0 if over else 0.0
 
-    def _flag(self, kind: str) -> None:
+    def _flag(self, kind: str, time_s: float) -> None:
         if any(f.kind == kind for f in self.validity_flags):
             return
         msg = eta_message(kind, self._pr_fit, self._pr_zero)
-        self.validity_flags.append(ValidityFlag(kind=kind, time_s=self.time_s, message=msg))
+        self.validity_flags.append(ValidityFlag(kind=kind, time_s=time_s, message=msg))
         warnings.warn(msg, AfcValidityWarning, stacklevel=4)
-
-    def _compressor_beyond_fit(self, h: float) -> None:
-        # Off the hot path: the compressor runs above the efficiency fit's data.
-        self.compressor_extrapolated_time_s += h
-        self._flag(ETA_EXTRAPOLATED)
-
-    def _compressor_cannot_stop(self, h: float) -> None:
-        # Off the hot path: the cut-out lies beyond the fit's zero at this ambient.
-        self.compressor_no_delivery_time_s += h
-        self._flag(ETA_NO_DELIVERY)
 
     def advance(
         self,
@@ -489,156 +708,79 @@ class AfcStepper:
             if dt_s > self._h_max:
                 return self._advance_in_substeps(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
             self._set_dt(dt_s)
-        h = dt_s
-        rt1 = R_AIR * t1_k
-        t_t = self.t_tank_k
-        rt = R_AIR * t_t
-        v_t = self._v_t
-        # Relief valve: a tank above the relief pressure (ambient changed) vents down to it.
-        m_relief = (p1_pa + self._relief_g) * v_t / rt
-        m_t = self.m_tank_kg
-        if m_t > m_relief:
-            self.m_relief_vented_kg += m_t - m_relief
-            m_t = m_relief
-        p_t = m_t * rt / v_t
-        on = self.compressor_on
-        if self._failed:
-            on = False
-        elif on:
-            if p_t >= p1_pa + self._cut_out_g:
-                on = False
-        elif p_t < p1_pa + self._cut_in_g:
-            on = True
-        if on:
-            # physics.compressor_mass_flow and discharge_temperature, inlined.
-            cap = p1_pa / rt1 * self._c_cap
-            pr_c = p_t / p1_pa
-            x = pr_c**self._c_k if pr_c > 1.0 else 1.0
-            # x - 1 can round to zero for a pressure ratio a few ulp above 1: the flow
-            # formula diverges there and the displacement cap is the answer.
-            if x > 1.0:
-                c2, c1, c0 = self._c_eta
-                eta = (c2 * pr_c + c1) * pr_c + c0
-                mdc = eta * self._c_wk / (rt1 * (x - 1.0)) if eta > 0.0 else 0.0
-                if mdc > cap:
-                    mdc = cap
-                if pr_c > self.max_compressor_pressure_ratio:
-                    self.max_compressor_pressure_ratio = pr_c
-                if pr_c > self._pr_fit:
-                    self._compressor_beyond_fit(h)
-            else:
-                x = 1.0
-                mdc = cap
-            if mdc * h > m_relief - m_t:
-                mdc = (m_relief - m_t) / h if m_relief > m_t else 0.0
-            if p1_pa <= self._p1_cut_out_unreachable:
-                self._compressor_cannot_stop(h)
-            g_in, g_out = self._g_in, self._g_out
-            t_inf = (g_in * t1_k * x + g_out * t1_k) / (g_in + g_out)
-            self.t_head_k = t_inf + (self.t_head_k - t_inf) * self._head_e_on
-            self.compressor_on_time_s += h
-            self.compressor_energy_j += self._power * h
-        else:
-            mdc = 0.0
-            self.t_head_k = t1_k + (self.t_head_k - t1_k) * self._head_e_off
-        self.compressor_on = on
-        self.mdot_compressor_kg_s = mdc
-
-        if cmd_directional_cmu >= 0.0:
-            c_port, c_stbd = cmd_directional_cmu, 0.0
-        else:
-            c_port, c_stbd = 0.0, -cmd_directional_cmu
-        isq = 1.0 / math.sqrt(rt)
-        kv, ks = self._cda_v * isq, self._cda_s * isq
-        iqs = 1.0 / (qbar_pa * self._s_ref)
-        rb = 2.0 * rt1 / p1_pa
-        eo, fo = self._eo, self._fo
-        kernel = self._kernel
-        m_p0, m_s0 = self.m_plenum_port_kg, self.m_plenum_stbd_kg
-        if self._svm:
-            m_p, uv_p, us_p, v_p, s_p, cmu_p, pp = kernel(
-                m_p0, self.u_valve_port, self.u_slot_port,
-                c_port, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo,
-            )  # fmt: skip
-            m_s, uv_s, us_s, v_s, s_s, cmu_s, ps = kernel(
-                m_s0, self.u_valve_stbd, self.u_slot_stbd,
-                c_stbd, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo,
-            )  # fmt: skip
-        else:
-            m_p, us_p, uv_p, v_p, s_p, cmu_p, pp = kernel(
-                m_p0, self.u_slot_port, self.u_valve_port,
-                c_port, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo,
-            )  # fmt: skip
-            m_s, us_s, uv_s, v_s, s_s, cmu_s, ps = kernel(
-                m_s0, self.u_slot_stbd, self.u_valve_stbd,
-                c_stbd, p_t, p1_pa, rt, kv, ks, iqs, rb, h, eo, fo,
-            )  # fmt: skip
-        # Tank: mass exactly; energy (in units of c_v) with the delivery entering at ambient
-        # temperature and the valves' outflow leaving at the tank temperature averaged over
-        # the step (trapezoidal), then the heat exchange's exact relaxation.
-        m_out = v_p + v_s
-        m_t1 = m_t + mdc * h - m_out
-        chk = m_t1 + m_p + m_s + cmu_p + cmu_s
-        if chk - chk != 0.0 or m_t1 <= 0.0:
-            _raise_bad_result(m_t1, m_p, m_s, cmu_p, cmu_s)
-        g_out = 0.5 * GAMMA * m_out
-        t_t1 = (m_t * t_t + GAMMA * t1_k * mdc * h - g_out * t_t) / (m_t1 + g_out)
-        x = h * self._g_tank / m_t1
-        # exp(-x) by its series while x is small (a full tank: x ~ 2e-4 per step; error
-        # x^4/24 < 5e-14), the exponential itself otherwise.
-        ex = 1.0 - x * (1.0 - x * (0.5 - x / 6.0)) if x < 1.0e-3 else math.exp(-x)
-        t_t1 = t1_k + (t_t1 - t1_k) * ex
-        if not t_t1 > 0.0:
-            raise ValueError(f"AFC step produced an invalid tank temperature: {t_t1!r}")
-
-        cmu_dir = cmu_p - cmu_s
-        if cmd_directional_cmu != 0.0:
-            # Did the output cross a figure-of-merit level inside the step? The levels are
-            # fractions of the command the actuation started with (as in merit).
-            if self.cmd_directional_cmu == 0.0:
-                self._act_cmd = cmd_directional_cmu
-            c = self._act_cmd
-            if c > 0.0:
-                y0, y1, ac = self.cmu_directional, cmu_dir, c
-            else:
-                y0, y1, ac = -self.cmu_directional, -cmu_dir, -c
-            lr = RISE_LEVEL * ac
-            if y0 < lr or y1 < lr:
-                lu = USEFUL_LEVEL * ac
-                if (y0 < lr <= y1) or (y0 < lu <= y1) or (y1 < lu <= y0):
-                    # The state is still the step's start: re-integrate from it to time
-                    # the crossings.
-                    if self._svm:
-                        wp = (m_p0, self.u_valve_port, self.u_slot_port, c_port)
-                        ws = (m_s0, self.u_valve_stbd, self.u_slot_stbd, c_stbd)
-                    else:
-                        wp = (m_p0, self.u_slot_port, self.u_valve_port, c_port)
-                        ws = (m_s0, self.u_slot_stbd, self.u_valve_stbd, c_stbd)
-                    env = (p_t, p1_pa, rt, kv, ks, iqs, rb)
-                    sign = 1.0 if c > 0.0 else -1.0
-                    self._record_crossings(wp, ws, env, h, y0, y1, ac, sign)
-
-        self.m_tank_kg = m_t1
-        self.t_tank_k = t_t1
-        self.m_plenum_port_kg, self.m_plenum_stbd_kg = m_p, m_s
-        self.u_valve_port, self.u_valve_stbd = uv_p, uv_s
-        self.u_slot_port, self.u_slot_stbd = us_p, us_s
-        self.m_compressor_in_kg += mdc * h
-        self.m_slot_out_kg += s_p + s_s
-        self.mdot_slot_port_kg_s = s_p / h
-        self.mdot_slot_stbd_kg_s = s_s / h
-        self.p_tank_pa = m_t1 * R_AIR * t_t1 / v_t
-        self.p_plenum_port_pa, self.p_plenum_stbd_pa = pp, ps
-        self.p1_pa, self.t1_k = p1_pa, t1_k
-        self.cmd_directional_cmu = cmd_directional_cmu
-        self.cmd_cmu_port, self.cmd_cmu_stbd = c_port, c_stbd
-        self.cmu_port, self.cmu_stbd = cmu_p, cmu_s
-        self.cmu_directional = cmu_dir
-        self.time_s += h
-        p_over = p1_pa + self._over_g
-        if (pp > p_over) != self._over_port or (ps > p_over) != self._over_stbd:
-            self._check_overpressure()
+        ev, cmu_p, cmu_s = system_step(
+            self._s, self._k, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s
+        )
+        if ev:
+            self._events(ev)
         return cmu_p, cmu_s
+
+    def advance_recorded(
+        self,
+        history: np.ndarray,
+        row: int,
+        cmd_directional_cmu: float,
+        p1_pa: float,
+        t1_k: float,
+        qbar_pa: float,
+        dt_s: float,
+    ) -> tuple[float, float, float, float]:
+        """:meth:`advance`, the signals at the step's start first written into
+        ``history[row]`` (a float array of ``len(SIGNAL_NAMES)`` columns): the lockstep's
+        recording without a Python tuple per step.
+
+        Returns
+        -------
+        tuple of float
+            (cmu_port, cmu_stbd, tank gauge pressure [Pa], compressor on 0/1) at the end
+            of the step.
+        """
+        s = cmd_directional_cmu + p1_pa + t1_k + qbar_pa + dt_s
+        if dt_s == self._dt and not (
+            s - s != 0.0 or p1_pa <= 0.0 or t1_k <= 0.0 or qbar_pa <= 0.0 or dt_s <= 0.0
+        ):
+            ev, cmu_p, cmu_s, p_g, on = recorded_step(
+                self._s, self._k, history, row, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s
+            )
+            if ev:
+                self._events(ev)
+            return cmu_p, cmu_s, p_g, on
+        # A new step length, a sub-stepped one or a refused input: the general path.
+        history[row, :] = self._s[:N_SIGNALS]
+        cmu_p, cmu_s = self.advance(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
+        st = self._s
+        return cmu_p, cmu_s, float(st[S_P_TANK] - st[S_P1]), float(st[S_COMP_ON])
+
+    def _events(self, ev: int) -> None:
+        """What a step reported (off the hot path), in the order it happened."""
+        s = self._s
+        t0 = float(s[S_X_T0])
+        if ev & EV_BEYOND_FIT:
+            self._flag(ETA_EXTRAPOLATED, t0)
+        if ev & EV_CANNOT_STOP:
+            self._flag(ETA_NO_DELIVERY, t0)
+        s[S_FLAGGED] = float(int(s[S_FLAGGED]) | (ev & (EV_BEYOND_FIT | EV_CANNOT_STOP)))
+        if ev & EV_BAD_RESULT:
+            _raise_bad_result(*(float(v) for v in s[S_X_BAD : S_X_BAD + 5]))
+        if ev & EV_BAD_TANK_T:
+            raise ValueError(
+                f"AFC step produced an invalid tank temperature: {float(s[S_X_BAD])!r}"
+            )
+        if ev & EV_CROSSING:
+            x = s.tolist()
+            self._record_crossings(
+                t0,
+                (x[S_X_PORT], x[S_X_PORT + 1], x[S_X_PORT + 2], x[S_X_PORT + 3]),
+                (x[S_X_STBD], x[S_X_STBD + 1], x[S_X_STBD + 2], x[S_X_STBD + 3]),
+                tuple(x[S_X_ENV : S_X_ENV + 7]),
+                x[S_X_H],
+                x[S_X_Y0],
+                x[S_X_Y1],
+                x[S_X_AC],
+                x[S_X_SIGN],
+            )
+        if ev & EV_OVERPRESSURE:
+            self._check_overpressure()
 
     def _advance_in_substeps(
         self, cmd: float, p1_pa: float, t1_k: float, qbar_pa: float, dt_s: float
@@ -660,15 +802,17 @@ class AfcStepper:
             m_port += self.mdot_slot_port_kg_s * h
             m_stbd += self.mdot_slot_stbd_kg_s * h
             m_comp += self.mdot_compressor_kg_s * h
-        self.mdot_slot_port_kg_s = m_port / dt_s
-        self.mdot_slot_stbd_kg_s = m_stbd / dt_s
-        self.mdot_compressor_kg_s = m_comp / dt_s
+        s = self._s
+        s[S_MDOT_PORT] = m_port / dt_s
+        s[S_MDOT_STBD] = m_stbd / dt_s
+        s[S_MDOT_COMP] = m_comp / dt_s
         return self.cmu_port, self.cmu_stbd
 
     # ------------------------------------------------------------------ sub-step crossings
 
     def _record_crossings(
         self,
+        t0: float,
         wp: tuple[float, float, float, float],
         ws: tuple[float, float, float, float],
         env: tuple[float, ...],
@@ -680,10 +824,10 @@ class AfcStepper:
     ) -> None:
         """Find and record, in model time, each level the output crossed during the step.
 
-        ``wp``/``ws``: each wing's kernel state at the step's start (plenum mass, the two
-        openings in kernel order, command); ``env``: the kernel's frozen inputs; ``y0``,
-        ``y1``: the output in the command's direction at the step's ends; ``ac``: the
-        command's magnitude; ``sign``: its sign.
+        ``t0``: the step's start [s]; ``wp``/``ws``: each wing's kernel state at the step's
+        start (plenum mass, the two openings in kernel order, command); ``env``: the
+        kernel's frozen inputs; ``y0``, ``y1``: the output in the command's direction at
+        the step's ends; ``ac``: the command's magnitude; ``sign``: its sign.
         """
         lr, lu = RISE_LEVEL * ac, USEFUL_LEVEL * ac
         todo = []
@@ -695,17 +839,15 @@ class AfcStepper:
             todo.append((2, USEFUL_LEVEL, lu, False))
         last = self._last_refined
         for kind, level, target, rising in todo:
-            if self.time_s - last[kind] < _REFINE_GAP_S:
+            if t0 - last[kind] < _REFINE_GAP_S:
                 # An output hovering at a level (a jittering qbar) would cross it every
                 # step: after a re-integrated crossing, the same kind is interpolated
                 # linearly within its step for a while, which bounds the cost.
                 t = h * (target - y0) / (y1 - y0)
             else:
                 t = self._crossing_time(wp, ws, env, h, target, rising, sign)
-                last[kind] = self.time_s
-            self.level_crossings.append(
-                LevelCrossing(time_s=self.time_s + t, level=level, rising=rising)
-            )
+                last[kind] = t0
+            self.level_crossings.append(LevelCrossing(time_s=t0 + t, level=level, rising=rising))
 
     def _crossing_time(
         self,
@@ -723,14 +865,14 @@ class AfcStepper:
         The step's end if the finer integration does not find it (a crossing within the
         integrator's tolerance of the level).
         """
-        kernel = self._kernel
-        tau_o = self._tau_o
+        k = self._k
+        tau_o = float(k[C_TAU_O])
 
         def both(a: tuple[float, ...], b: tuple[float, ...], tau: float) -> tuple[Any, Any, float]:
             eo = math.exp(-tau / tau_o)
             fo = (1.0 - eo) * tau_o / tau
-            ra = kernel(a[0], a[1], a[2], a[3], *env, tau, eo, fo)
-            rb = kernel(b[0], b[1], b[2], b[3], *env, tau, eo, fo)
+            ra = wing_step(a[0], a[1], a[2], a[3], *env, tau, eo, fo, k)  # type: ignore[call-arg, arg-type]
+            rb = wing_step(b[0], b[1], b[2], b[3], *env, tau, eo, fo, k)  # type: ignore[call-arg, arg-type]
             y = sign * (ra[5] - rb[5])
             return (ra[0], ra[1], ra[2], a[3]), (rb[0], rb[1], rb[2], b[3]), y
 

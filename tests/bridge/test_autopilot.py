@@ -83,3 +83,14 @@ def test_two_km_square_in_still_air(tmp_path):
     assert np.max(alpha) < 8.0  # the stall is near 10.6 deg
     h = raw["h_sl"] * FT_TO_M
     assert np.max(np.abs(h - alt)) < 30.0
+
+
+def test_inner_loop_gain_positions_follow_the_gains_fields() -> None:
+    """The compiled loops read the gains by position: G_* must name Gains' fields in order."""
+    import dataclasses
+
+    from jsbsim_bridge.pilots import autopilot
+
+    names = [f.name for f in dataclasses.fields(autopilot.Gains)]
+    for i, name in enumerate(names[:14]):
+        assert getattr(autopilot, f"G_{name.upper()}") == i

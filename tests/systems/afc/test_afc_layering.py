@@ -1,5 +1,5 @@
-"""systems.afc keeps the house rules: no flight-model, MAVLink or bridge imports, no numpy
-in the stepper's hot path, no module-level mutable state."""
+"""systems.afc keeps the house rules: no flight-model, MAVLink or bridge imports, a compiled
+hot path, no module-level mutable state."""
 
 from __future__ import annotations
 
@@ -30,8 +30,16 @@ def test_no_forbidden_imports(path: pathlib.Path) -> None:
     assert not (_imports(path) & FORBIDDEN)
 
 
-def test_stepper_does_not_use_numpy() -> None:
-    assert "numpy" not in _imports(PKG / "stepper.py")
+def test_the_step_is_compiled() -> None:
+    """The stepper's hot path is the numba kernels (a plain-Python step costs ten times
+    more), and AfcStepper.advance calls nothing else per step."""
+    import numba
+
+    from systems.afc import kernel, stepper
+
+    assert isinstance(stepper.system_step, numba.core.registry.CPUDispatcher)
+    assert isinstance(kernel.wing_step, numba.core.registry.CPUDispatcher)
+    assert "numba" in _imports(PKG.parent / "jit.py")
 
 
 @pytest.mark.parametrize("path", sorted(PKG.glob("*.py")), ids=lambda p: p.name)

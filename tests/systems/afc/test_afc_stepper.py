@@ -367,3 +367,47 @@ def test_compressor_can_be_failed_and_restored_during_a_run() -> None:
     assert st.compressor_on and st.m_compressor_in_kg > m_in
     with pytest.raises(ValueError, match="failed"):
         st.set_compressor_failed("yes")  # type: ignore[arg-type]
+
+
+_REFERENCE_RUN = """
+import json, math, sys, warnings
+warnings.simplefilter("ignore")
+from systems.afc import AfcParams, AfcStepper
+out = {}
+for met in ("SVM", "EAM", "VAM"):
+    for jet in ("convergent", "expanded", "bernoulli"):
+        s = AfcStepper(AfcParams(metering=met, jet_model=jet), time_s=2.0)
+        rows = []
+        for i in range(480):
+            cmd = (0.04, -0.025, 0.0, 0.012)[(i // 60) % 4]
+            dt = 1.0 / 30.0 if i % 97 == 5 else 1.0 / 120.0
+            s.advance(cmd, 90812.0 - 3.0 * i, 282.21, 909.6 * (1.0 + 0.05 * math.sin(0.02 * i)), dt)
+            rows.append([v.hex() for v in s.signal_values()])
+        crossings = [(c.time_s.hex(), c.level, c.rising) for c in s.level_crossings]
+        out[met + "/" + jet] = [rows, crossings]
+json.dump(out, sys.stdout)
+"""
+
+
+def test_compiled_step_is_the_pure_python_reference_bit_for_bit() -> None:
+    """The numba-compiled step and the same source run by CPython (``NUMBA_DISABLE_JIT=1``)
+    give the same histories and level-crossing times to the last bit, for every metering
+    and jet model, with commands switching both ways and sub-stepped steps."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run(disable: str) -> object:
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable)
+        done = subprocess.run(
+            [sys.executable, "-c", _REFERENCE_RUN], env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr
+        return json.loads(done.stdout)
+
+    compiled, reference = run("0"), run("1")
+    assert compiled.keys() == reference.keys()
+    for key in reference:
+        assert compiled[key] == reference[key], key
+        assert reference[key][1], f"{key}: no level crossing exercised"
