@@ -26,7 +26,11 @@
 
 Each per-step figure is the median of repeated blocks, the blocks of the different
 measurements interleaved (bare, AFC, lockstep, bare, ...) so that a change in the
-machine's load during the run affects them alike; the ratios are of medians.
+machine's load during the run affects them alike; the ratios are of medians. The per-step
+figures are the process's CPU time (``time.process_time``): on a shared machine the wall
+clock also counts the time other processes hold the core, which moves a ratio by tens of
+per cent from one block to the next. The wall-clock ratio is reported beside it
+(``lockstep_vs_bare_wall``, ``samples_wall_us``), and ``realtime_factor`` is wall-clock.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from jsbsim_bridge.sim.units import FT_TO_M, PSF_TO_PA, RANKINE_TO_K
 BLOCK_STEPS = 6000
 """Steps per timed block (50 s of flight)."""
 
-REPEATS = 5
+REPEATS = 9
 
 COLD_REPEATS = 3
 """Fresh processes timed for ``cold_fly_s``."""
@@ -91,12 +95,13 @@ def bench_wind() -> Any:
     )
 
 
-def _time_bare(setup: Any, steps: int) -> float:
+def _time_bare(setup: Any, steps: int) -> tuple[float, float]:
+    # (CPU, wall) per step [us]
     run = setup.fdm.run
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(steps):
         run()
-    return (time.perf_counter() - t0) / steps * 1e6
+    return (time.process_time() - c0) / steps * 1e6, (time.perf_counter() - t0) / steps * 1e6
 
 
 def _time_afc(
@@ -104,10 +109,10 @@ def _time_afc(
 ) -> float:
     advance = stepper.advance
     cmds = [0.5 * cmu_max * math.cos(math.pi * k * dt / 12.5) for k in range(steps)]
-    t0 = time.perf_counter()
+    c0 = time.process_time()
     for c in cmds:
         advance(c, p1, t1, q, dt)
-    return (time.perf_counter() - t0) / steps * 1e6
+    return (time.process_time() - c0) / steps * 1e6
 
 
 def _lockstep(setup: Any, afc: Any, signal_names: Any) -> Lockstep:
@@ -331,18 +336,24 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
     afc_loop = AfcStepper(params, p1_pa=p1, t1_k=t1)
     loop = _lockstep(loop_setup, afc_loop, SIGNAL_NAMES)
     dt = bare_setup.fdm.get_delta_t()
-    bare, afc, lock = [], [], []
+    bare, afc, lock, bare_wall, lock_wall = [], [], [], [], []
     sim_s, wall_s = 0.0, 0.0
-    _time_bare(bare_setup, 600)  # warm-up
+    # Warm-up: JSBSim's first steps, and the compiled kernels loaded from numba's cache.
+    _time_bare(bare_setup, 600)
+    _time_afc(afc_alone, 600, dt, p1, t1, q, cmu_max)
+    loop.run(600 * dt)
     for _ in range(REPEATS):
-        bare.append(_time_bare(bare_setup, BLOCK_STEPS))
+        cpu, wall = _time_bare(bare_setup, BLOCK_STEPS)
+        bare.append(cpu)
+        bare_wall.append(wall)
         afc.append(_time_afc(afc_alone, BLOCK_STEPS, dt, p1, t1, q, cmu_max))
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = loop.run(BLOCK_STEPS * dt)
-        wall = time.perf_counter() - t0
+        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
         if out.status != "completed":
             raise RuntimeError(f"benchmark flight ended early: {out.status} {out.cause}")
-        lock.append(wall / out.steps * 1e6)
+        lock.append(cpu / out.steps * 1e6)
+        lock_wall.append(wall / out.steps * 1e6)
         sim_s += out.steps * dt
         wall_s += wall
     bare_us, afc_us, lock_us = (statistics.median(v) for v in (bare, afc, lock))
@@ -352,11 +363,13 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
         "afc_vs_bare": afc_us / bare_us,
         "lockstep_step_us": lock_us,
         "lockstep_vs_bare": lock_us / bare_us,
+        "lockstep_vs_bare_wall": statistics.median(lock_wall) / statistics.median(bare_wall),
         "realtime_factor": sim_s / wall_s,
         "dt_s": dt,
         "block_steps": BLOCK_STEPS,
         "repeats": REPEATS,
         "samples_us": {"bare": bare, "afc": afc, "lockstep": lock},
+        "samples_wall_us": {"bare": bare_wall, "lockstep": lock_wall},
         "lockstep_breakdown_us": _breakdown(
             setup_trimmed(), params, p1, t1, SIGNAL_NAMES, BLOCK_STEPS
         ),

@@ -27,6 +27,17 @@ WGS84_F = 1.0 / 298.257223563
 _E2 = WGS84_F * (2.0 - WGS84_F)
 
 
+def north_east(
+    lat0_rad: float, lon0_rad: float, m_m: float, n_m: float, lat_rad: float, lon_rad: float
+) -> tuple[float, float]:
+    """Local north and east [m] of a geodetic position [rad] in the frame at
+    (``lat0_rad``, ``lon0_rad``) with the radii ``m_m`` = M(lat0) and ``n_m`` =
+    N(lat0) cos(lat0) [m] (:meth:`LocalFrame.to_north_east`; plain floats, so that a
+    compiled caller can use it too)."""
+    dlon = (lon_rad - lon0_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return (lat_rad - lat0_rad) * m_m, dlon * n_m
+
+
 @dataclass(frozen=True, kw_only=True)
 class LocalFrame:
     """Tangent-plane frame at a geodetic origin.
@@ -67,8 +78,9 @@ class LocalFrame:
     def to_north_east(self, lat_rad: float, lon_rad: float) -> tuple[float, float]:
         """Local north and east [m] of a geodetic position given in radians."""
         lat0, lon0 = self.origin_rad
-        dlon = (lon_rad - lon0 + math.pi) % (2.0 * math.pi) - math.pi
-        return (lat_rad - lat0) * self.meridional_radius_m, dlon * self.east_radius_m
+        return north_east(
+            lat0, lon0, self.meridional_radius_m, self.east_radius_m, lat_rad, lon_rad
+        )
 
     def to_lat_lon_deg(self, north_m: float, east_m: float) -> tuple[float, float]:
         """Geodetic latitude and longitude [deg] of a local position [m]."""

@@ -29,10 +29,14 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import jsbsim
+import numpy as np
 
 from jsbsim_bridge.sim.properties import Bound
 from jsbsim_bridge.sim.recorder import Recorder
 from jsbsim_bridge.sim.units import FT_TO_M, M_TO_FT, PA_TO_PSI, PSF_TO_PA, RANKINE_TO_K
+from systems.frames import LocalFrame, north_east
+from systems.jit import jit
+from systems.wind.ned import VortexWindNed, wind_and_rotation
 
 STATE_KEYS: tuple[str, ...] = (
     "lat",
@@ -159,6 +163,50 @@ ROTATION_STATES = {
 """What :attr:`WindInjection.rotation` can say."""
 
 
+_north_east = jit(north_east)
+_wind_and_rotation = jit(wind_and_rotation)
+
+
+@jit
+def vortex_injection(
+    c: np.ndarray,
+    lat: float,
+    lon: float,
+    vn: float,
+    ve: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    t: float,
+) -> tuple[float, float, float, float, float, float]:
+    """:class:`WindInjection`'s step for the vortex with its rotation, compiled: the wind
+    (NED, ft/s) and the rotation in body axes (rad/s) to write.
+
+    ``c``: the local frame (origin [rad], radii [m]), the vortex's
+    :attr:`~systems.wind.VortexWindNed.constants`, one step of travel per ft/s [m], dt [s];
+    the state in JSBSim's units, time [s].
+    """
+    n, e = _north_east(c[0], c[1], c[2], c[3], lat, lon)
+    ahead, dt = c[13], c[14]
+    w = _wind_and_rotation(
+        (c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]),
+        n + vn * ahead,
+        e + ve * ahead,
+        t + dt,
+    )
+    on, oe, od = w[3], w[4], w[5]
+    sf, cf = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    if on or oe:
+        sp, cp = math.sin(psi), math.cos(psi)
+        a, b = cp * on + sp * oe, cp * oe - sp * on
+        cc = st * a + ct * od
+        gp, gq, gr = ct * a - st * od, cf * b + sf * cc, cf * cc - sf * b
+    else:
+        gp, gq, gr = -st * od, sf * ct * od, cf * ct * od
+    return w[0] * M_TO_FT, w[1] * M_TO_FT, w[2] * M_TO_FT, gp, gq, gr
+
+
 class WindInjection:
     """Step 2 of the loop: the wind at the aircraft, written to JSBSim.
 
@@ -226,6 +274,24 @@ class WindInjection:
         else:
             field = wind.wind_ned
         sin, cos = math.sin, math.cos
+        if rotate and isinstance(wind, VortexWindNed) and isinstance(frame, LocalFrame):
+            # The survey's case, compiled: the same arithmetic as inject() below.
+            radii = (frame.meridional_radius_m, frame.east_radius_m)
+            c = np.array((*frame.origin_rad, *radii, *wind.constants, ahead, dt))
+
+            def inject_vortex(t: float, x: Sequence[float]) -> None:
+                wn, we, wd, gp, gq, gr = vortex_injection(
+                    c, x[I_LAT], x[I_LON], x[I_VN], x[I_VE], x[I_PHI], x[I_THETA], x[I_PSI], t
+                )
+                set_wn(wn)
+                set_we(we)
+                set_wd(wd)
+                set_gp(gp)
+                set_gq(gq)
+                set_gr(gr)
+
+            self.inject: Callable[[float, Sequence[float]], None] = inject_vortex
+            return
 
         def inject(t: float, x: Sequence[float]) -> None:
             n, e = to_ne(x[I_LAT], x[I_LON])
@@ -255,7 +321,7 @@ class WindInjection:
                 set_gq(sf * ct * od)
                 set_gr(cf * ct * od)
 
-        self.inject: Callable[[float, Sequence[float]], None] = inject
+        self.inject = inject
 
     def __call__(self, t: float, x: Sequence[float]) -> None:
         """Write the wind (and rotation) at state ``x`` and time ``t``."""
@@ -372,7 +438,12 @@ class Lockstep:
         recorded so far is kept.
         """
         b = self.bound
-        getters = tuple(b.node(k).get_double_value for k in STATE_KEYS)
+        # One name per state read: a list display of calls costs a third less than a
+        # comprehension over the getters (which runs as its own frame in CPython 3.11).
+        (
+            lat, lon, h_sl, h_agl, vt, phi, theta, psi, p, q, r, alpha, beta, qbar, p_amb,
+            t_amb, v_north, v_east, v_down,
+        ) = (b.node(k).get_double_value for k in STATE_KEYS)  # fmt: skip
         set_elev = b.node("elevator").set_double_value
         set_rud = b.node("rudder").set_double_value
         set_thr = b.node("throttle").set_double_value
@@ -416,7 +487,10 @@ class Lockstep:
         afc_rows = 0  # rows whose AFC signals are written
         try:
             for done in range(steps):
-                x = [g() for g in getters]
+                x = [
+                    lat(), lon(), h_sl(), h_agl(), vt(), phi(), theta(), psi(), p(), q(), r(),
+                    alpha(), beta(), qbar(), p_amb(), t_amb(), v_north(), v_east(), v_down(),
+                ]  # fmt: skip
                 # A NaN anywhere in the state reaches these within a step (coupled dynamics).
                 chk = x[I_H] + x[I_PHI] + x[I_THETA] + x[I_P] + x[I_Q] + x[I_R]
                 if not x[I_VT] < MAX_TAS_FPS or chk != chk:

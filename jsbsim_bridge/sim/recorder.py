@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import itertools
 import json
 import math
 import os
@@ -44,38 +45,40 @@ class Recorder:
     def __init__(
         self, columns: Sequence[str], capacity: int, block_columns: Sequence[str] = ()
     ) -> None:
-        self._appended = tuple(columns)
-        self.columns = self._appended + tuple(block_columns)
-        self._data = np.empty((max(capacity, _BLOCK), len(self._appended)))
-        self.block = np.zeros((max(capacity, 2 * _BLOCK) + 1, len(block_columns)))
+        self._appended = len(columns)
+        self.columns = tuple(columns) + tuple(block_columns)
         self._rows = 0
         self._stage: list[tuple[float, ...]] = []
         self.append = self._stage.append  # the hot path: one list append per step
+        # One array for all columns; the block is a view of its last ones.
+        self._data: np.ndarray = np.zeros((max(capacity, _BLOCK) + _BLOCK + 1, len(self.columns)))
+        self.block = self._data[:, self._appended :]
+
+    def _allocate(self, rows: int) -> None:
+        data = np.zeros((rows, len(self.columns)))
+        data[: self._data.shape[0]] = self._data
+        self._data = data
+        self.block = data[:, self._appended :]
 
     def _flush(self) -> None:
         n = len(self._stage)
         if n == 0:
             return
         end = self._rows + n
-        if end > self._data.shape[0]:
-            grown = np.empty((max(end, 2 * self._data.shape[0]), self._data.shape[1]))
-            grown[: self._rows] = self._data[: self._rows]
-            self._data = grown
-        self._data[self._rows : end] = self._stage
+        if end + _BLOCK + 1 > self._data.shape[0]:
+            self._allocate(max(end + _BLOCK + 1, 2 * self._data.shape[0]))
+        # fromiter over the flattened rows: a third cheaper than converting the tuples.
+        flat = np.fromiter(itertools.chain.from_iterable(self._stage), float, n * self._appended)
+        self._data[self._rows : end, : self._appended] = flat.reshape(n, -1)
         self._rows = end
         self._stage.clear()
 
     def maybe_flush(self) -> bool:
         """Copy staged rows into the array once a block has accumulated; True when it did
-        (:attr:`block` may then be a new, larger array)."""
+        (:attr:`block` may then be a view of a new, larger array)."""
         if len(self._stage) < _BLOCK:
             return False
         self._flush()
-        need = self._rows + _BLOCK + 1
-        if need > self.block.shape[0]:
-            grown = np.zeros((max(need, 2 * self.block.shape[0]), self.block.shape[1]))
-            grown[: self._rows] = self.block[: self._rows]
-            self.block = grown
         return True
 
     def drop_last(self) -> None:
@@ -86,20 +89,13 @@ class Recorder:
             self._rows -= 1
 
     def array(self) -> np.ndarray:
-        """All rows recorded so far, shape ``(rows, columns)`` (a view without block
-        columns, else a copy)."""
+        """All rows recorded so far (a view, shape ``(rows, columns)``)."""
         self._flush()
-        if not self.block.shape[1]:
-            return self._data[: self._rows]
-        return np.hstack((self._data[: self._rows], self.block[: self._rows]))
+        return self._data[: self._rows]
 
     def column(self, name: str) -> np.ndarray:
         """One recorded column by name."""
-        self._flush()
-        j = self.columns.index(name)
-        if j < len(self._appended):
-            return self._data[: self._rows, j]
-        return self.block[: self._rows, j - len(self._appended)]
+        return self.array()[:, self.columns.index(name)]
 
     def __len__(self) -> int:
         return self._rows + len(self._stage)

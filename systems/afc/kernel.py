@@ -48,6 +48,8 @@ import math
 
 import numpy as np
 
+from systems.jit import jit
+
 from .constants import (
     CHOKED_THRUST_COEFF,
     GAMMA,
@@ -56,7 +58,6 @@ from .constants import (
     PSI_CHOKED,
     PSI_PA,
 )
-from systems.jit import jit
 from .layout import (
     C_BAND,
     C_BAND_C1,

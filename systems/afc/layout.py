@@ -1,6 +1,6 @@
 """The AFC stepper's state as one float array: the named positions of every value.
 
-The compiled step (:func:`systems.afc.kernel.system_step`) works on two float64 arrays:
+The compiled step (:func:`systems.afc.stepper.system_step`) works on two float64 arrays:
 the **state** (what changes from step to step, laid out here, the recorded signals first
 in the order of :data:`SIGNAL_NAMES`, so that a history row is one slice copy) and the
 **constants** (what the parameters fix, ``C_*``). :class:`~systems.afc.stepper.AfcStepper`
@@ -119,6 +119,7 @@ EV_CROSSING = 8  # the output crossed a figure-of-merit level inside the step
 EV_BAD_INPUT = 16  # non-finite or non-physical input: nothing was changed
 EV_BAD_RESULT = 32  # a non-finite result or an emptied tank
 EV_BAD_TANK_T = 64  # a non-positive tank temperature
+EV_NOT_STEPPED = 128  # recorded_step: a new step length or a refused input, left to Python
 
 # --- constants -------------------------------------------------------------------------
 # The system step's

@@ -40,8 +40,9 @@ from typing import Any
 
 import numpy as np
 
-from .constants import CV_AIR, GAMMA, PSI_PA, R_AIR, REFERENCE_P1_PA, REFERENCE_T1_K
 from systems.jit import jit
+
+from .constants import CV_AIR, GAMMA, PSI_PA, R_AIR, REFERENCE_P1_PA, REFERENCE_T1_K
 from .kernel import fill_wing_constants, wing_step
 from .layout import (
     C_CAP,
@@ -71,6 +72,7 @@ from .layout import (
     EV_BEYOND_FIT,
     EV_CANNOT_STOP,
     EV_CROSSING,
+    EV_NOT_STEPPED,
     EV_OVERPRESSURE,
     N_CONST,
     N_SIGNALS,
@@ -347,8 +349,16 @@ def recorded_step(
 ) -> tuple[int, float, float, float, float]:
     """:func:`system_step` after copying the signals at the step's start into
     ``history[row]``; also returns the tank's gauge pressure [Pa] and the compressor's
-    state (0/1) at the end."""
+    state (0/1) at the end.
+
+    A step of another length than the factors were computed for, or an input that is not
+    finite and positive where it must be, is not stepped: ``EV_NOT_STEPPED`` leaves it to
+    :meth:`AfcStepper.advance` (which sets the step or names the bad input).
+    """
     history[row, :] = s[:N_SIGNALS]
+    x = cmd + p1_pa + t1_k + qbar_pa + h
+    if x - x != 0.0 or p1_pa <= 0.0 or t1_k <= 0.0 or qbar_pa <= 0.0 or h <= 0.0 or h != s[S_DT]:
+        return EV_NOT_STEPPED, 0.0, 0.0, 0.0, 0.0
     ev, cmu_p, cmu_s = system_step(s, k, cmd, p1_pa, t1_k, qbar_pa, h)
     return ev, cmu_p, cmu_s, s[S_P_TANK] - s[S_P1], s[S_COMP_ON]
 
@@ -735,21 +745,17 @@ class AfcStepper:
             (cmu_port, cmu_stbd, tank gauge pressure [Pa], compressor on 0/1) at the end
             of the step.
         """
-        s = cmd_directional_cmu + p1_pa + t1_k + qbar_pa + dt_s
-        if dt_s == self._dt and not (
-            s - s != 0.0 or p1_pa <= 0.0 or t1_k <= 0.0 or qbar_pa <= 0.0 or dt_s <= 0.0
-        ):
-            ev, cmu_p, cmu_s, p_g, on = recorded_step(
-                self._s, self._k, history, row, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s
-            )
-            if ev:
-                self._events(ev)
-            return cmu_p, cmu_s, p_g, on
-        # A new step length, a sub-stepped one or a refused input: the general path.
-        history[row, :] = self._s[:N_SIGNALS]
-        cmu_p, cmu_s = self.advance(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
-        st = self._s
-        return cmu_p, cmu_s, float(st[S_P_TANK] - st[S_P1]), float(st[S_COMP_ON])
+        ev, cmu_p, cmu_s, p_g, on = recorded_step(
+            self._s, self._k, history, row, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s
+        )
+        if ev:
+            if ev & EV_NOT_STEPPED:
+                # A new step length, a sub-stepped one or a refused input: the general path.
+                cmu_p, cmu_s = self.advance(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
+                st = self._s
+                return cmu_p, cmu_s, float(st[S_P_TANK] - st[S_P1]), float(st[S_COMP_ON])
+            self._events(ev)
+        return cmu_p, cmu_s, p_g, on
 
     def _events(self, ev: int) -> None:
         """What a step reported (off the hot path), in the order it happened."""

@@ -17,6 +17,21 @@ import math
 from .vortex import VortexField
 
 
+def wind_and_rotation(
+    c: tuple[float, ...], north_m: float, east_m: float, t: float
+) -> tuple[float, float, float, float, float, float]:
+    """:meth:`VortexWindNed.wind_and_rotation_ned` on plain floats (a compiled caller can
+    use it too): ``c`` = (k0 = 2 s Vmax Rc, Rc^2, centre x0, y0 at t_ref, its velocity,
+    t_ref, bulk velocity north, east), :attr:`VortexWindNed.constants`."""
+    k0, c2, x0, y0, vx, vy, tref, bn, be = c
+    tau = t - tref
+    dx = north_m - x0 - vx * tau
+    dy = east_m - y0 - vy * tau
+    d = c2 + dx * dx + dy * dy
+    k = k0 / d
+    return k * dy + bn, -k * dx + be, 0.0, 0.0, 0.0, -k * c2 / d
+
+
 class VortexWindNed:
     """A :class:`VortexField` behind the bridge's ``WindField`` protocol.
 
@@ -66,12 +81,15 @@ class VortexWindNed:
         from above for s = +1, hence negative about the down axis), falling as 1 / r^4
         outside.
         """
-        tau = t - self._tref
-        dx = north_m - self._x0 - self._vx * tau
-        dy = east_m - self._y0 - self._vy * tau
-        d = self._c2 + dx * dx + dy * dy
-        k = self._k0 / d
-        return k * dy + self._bn, -k * dx + self._be, 0.0, 0.0, 0.0, -k * self._c2 / d
+        return wind_and_rotation(self.constants, north_m, east_m, t)
+
+    @property
+    def constants(self) -> tuple[float, ...]:
+        """The closed form's constants, as :func:`wind_and_rotation` takes them."""
+        return (
+            self._k0, self._c2, self._x0, self._y0, self._vx, self._vy, self._tref,
+            self._bn, self._be,
+        )  # fmt: skip
 
     def gradient(
         self, north_m: float, east_m: float, t: float

@@ -71,10 +71,14 @@ def test_bench_quick_prints_the_figures():
         "afc_vs_bare",
         "lockstep_step_us",
         "lockstep_vs_bare",
+        "lockstep_vs_bare_wall",
         "realtime_factor",
         "lockstep_breakdown_us",
+        "cold_fly_s",
     ):
         assert key in out
+    assert len(out["cold_fly_samples_s"]) == 3
+    assert out["cold_fly_s"] == pytest.approx(sorted(out["cold_fly_samples_s"])[1])
     assert out["afc_vs_bare"] == pytest.approx(out["afc_step_us"] / out["bare_step_us"])
     assert out["lockstep_vs_bare"] > 1.0  # it includes a JSBSim step
     assert "study_wall_s" not in out  # skipped, and said so:

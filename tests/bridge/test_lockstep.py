@@ -130,3 +130,22 @@ def test_a_wind_field_is_written_to_jsbsim_each_step():
     vn = s.bound.get("v_north") * 0.3048
     vt = s.bound.get("vt") * 0.3048
     assert vn - vt == pytest.approx(5.0, abs=0.5)
+
+
+def test_recorder_block_columns_stay_row_for_row_as_the_table_grows():
+    """Columns a compiled model writes in place (the AFC signals) stay aligned with the
+    appended ones through flushes and growth past the preallocated capacity."""
+    from jsbsim_bridge.sim.recorder import Recorder
+
+    rec = Recorder(["a", "b"], 10, ["c"])
+    block = rec.block
+    for i in range(2000):
+        block[len(rec), 0] = -i
+        rec.append((float(i), 2.0 * i))
+        if rec.maybe_flush():
+            block = rec.block
+    data = rec.array()
+    assert data.shape == (2000, 3)
+    assert np.array_equal(data[:, 0], np.arange(2000))
+    assert np.array_equal(rec.column("b"), 2.0 * np.arange(2000))
+    assert np.array_equal(rec.column("c"), -np.arange(2000))
