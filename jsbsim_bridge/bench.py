@@ -18,7 +18,8 @@
   trim, 300 s of flight, writing), the median of :data:`COLD_REPEATS` runs
   (``cold_fly_samples_s``), see :func:`cold_fly_s`;
 - ``lockstep_breakdown_us``: where a lockstep step's time goes, from a separate pass with
-  each component wrapped in a timer (each wrapper adds about 0.1 us to its component):
+  each component wrapped in a timer (each wrapper adds about 0.1 us to its component; the
+  wind and the AFC, one compiled call in the timed loop, are called one by one here):
   JSBSim's ``run()`` inside the loop, the AFC step, the autopilot, the wind injection
   (the aircraft's position in the local frame, the vortex's wind and rotation there, the
   rotation into body axes and the six property writes), and the rest (state reads,
@@ -170,6 +171,7 @@ def _breakdown(
     afc = TimedAfc(params, p1_pa=p1, t1_k=t1)
     afc.timed_total = 0.0
     loop = _lockstep(setup, afc, signal_names)
+    loop.fuse_models = False  # time the wind and the AFC each on its own
     run = _Timed(setup.fdm.run)
     pilot = _Timed(loop.pilot.commands)
     assert loop.inject_wind is not None and loop.rotation == "injected"

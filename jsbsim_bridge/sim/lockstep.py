@@ -34,6 +34,7 @@ import numpy as np
 from jsbsim_bridge.sim.properties import Bound
 from jsbsim_bridge.sim.recorder import Recorder
 from jsbsim_bridge.sim.units import FT_TO_M, M_TO_FT, PA_TO_PSI, PSF_TO_PA, RANKINE_TO_K
+from systems.afc.stepper import AfcStepper, recorded_step
 from systems.frames import LocalFrame, north_east
 from systems.jit import jit
 from systems.wind.ned import VortexWindNed, wind_and_rotation
@@ -207,6 +208,37 @@ def vortex_injection(
     return w[0] * M_TO_FT, w[1] * M_TO_FT, w[2] * M_TO_FT, gp, gq, gr
 
 
+@jit
+def vortex_and_afc(
+    c: np.ndarray,
+    s: np.ndarray,
+    k: np.ndarray,
+    history: np.ndarray,
+    row: int,
+    lat: float,
+    lon: float,
+    vn: float,
+    ve: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    t: float,
+    roll: float,
+    p1_pa: float,
+    t1_k: float,
+    qbar_pa: float,
+    dt: float,
+) -> tuple[int, float, float, float, float, float, float, float, float, float, float]:
+    """Steps 2 and 4 of the loop in one compiled call, for the vortex with its rotation and
+    the AFC model: :func:`vortex_injection`, then
+    :func:`systems.afc.stepper.recorded_step` (``s``, ``k``: the model's arrays). Returns
+    the AFC's events, the six wind and rotation values, each side's Cmu, the tank's gauge
+    pressure [Pa] and the compressor's state."""
+    wn, we, wd, gp, gq, gr = vortex_injection(c, lat, lon, vn, ve, phi, theta, psi, t)
+    ev, cp, cs, p_g, on = recorded_step(s, k, history, row, roll, p1_pa, t1_k, qbar_pa, dt)
+    return ev, wn, we, wd, gp, gq, gr, cp, cs, p_g, on
+
+
 class WindInjection:
     """Step 2 of the loop: the wind at the aircraft, written to JSBSim.
 
@@ -249,6 +281,9 @@ class WindInjection:
         self, wind: WindField, frame: Any, bound: Bound, *, rotation: bool, dt: float
     ) -> None:
         has_gusts = bound.has("gusts")
+        self.vortex: np.ndarray | None = None
+        """The compiled case's constants (:func:`vortex_injection`), else None."""
+        self.writers: tuple[Callable[[float], None], ...] = ()
         if not rotation:
             self.rotation = "off"
         elif not has_gusts:
@@ -278,6 +313,8 @@ class WindInjection:
             # The survey's case, compiled: the same arithmetic as inject() below.
             radii = (frame.meridional_radius_m, frame.east_radius_m)
             c = np.array((*frame.origin_rad, *radii, *wind.constants, ahead, dt))
+            self.vortex = c
+            self.writers = (set_wn, set_we, set_wd, set_gp, set_gq, set_gr)
 
             def inject_vortex(t: float, x: Sequence[float]) -> None:
                 wn, we, wd, gp, gq, gr = vortex_injection(
@@ -400,6 +437,9 @@ class Lockstep:
         self.script = script
         self.roll_to_aileron = roll_to_aileron
         self.dt = fdm.get_delta_t()
+        self.fuse_models = True
+        """Run the vortex's injection and the AFC step as one compiled call where both
+        are the compiled kinds (False: separate calls, as the bench's breakdown times)."""
         self.recorder: Recorder | None = None
         if afc is not None and roll_to_aileron:
             raise ValueError("the roll output goes to the AFC model or the aileron, not both")
@@ -466,6 +506,21 @@ class Lockstep:
             if prop_failed:
                 afc.set_compressor_failed(True)
         inject = self.inject_wind
+        # The vortex's injection and the AFC step in one compiled call (vortex_and_afc):
+        # the pilot neither reads nor changes what the wind writes, so step 2 can run
+        # with step 4, after the pilot, with the same result.
+        fused = None
+        if (
+            self.fuse_models
+            and inject is not None
+            and inject.vortex is not None
+            and isinstance(afc, AfcStepper)
+        ):
+            fused = inject.vortex
+            afc_s, afc_k = afc.arrays
+            resolve = afc.resolve
+            set_wn, set_we, set_wd, set_gp, set_gq, set_gr = inject.writers
+            inject = None
         dt = self.dt
         if duration_s is None:
             if not self.script:
@@ -515,15 +570,25 @@ class Lockstep:
                         prop_failed = not prop_failed
                         afc.set_compressor_failed(prop_failed)
                     # The row holds the state at t: the AFC's too, before it advances.
-                    cp, cs, p_gauge, on = advance(
-                        history,
-                        done,
-                        roll,
-                        x[I_PAMB] * PSF_TO_PA,
-                        x[I_TAMB] * RANKINE_TO_K,
-                        x[I_QBAR] * PSF_TO_PA,
-                        dt,
-                    )
+                    p1_pa = x[I_PAMB] * PSF_TO_PA
+                    t1_k = x[I_TAMB] * RANKINE_TO_K
+                    qbar_pa = x[I_QBAR] * PSF_TO_PA
+                    if fused is None:
+                        cp, cs, p_gauge, on = advance(history, done, roll, p1_pa, t1_k, qbar_pa, dt)
+                    else:
+                        ev, wn, we, wd, gp, gq, gr, cp, cs, p_gauge, on = vortex_and_afc(
+                            fused, afc_s, afc_k, history, done,
+                            x[I_LAT], x[I_LON], x[I_VN], x[I_VE], x[I_PHI], x[I_THETA],
+                            x[I_PSI], t, roll, p1_pa, t1_k, qbar_pa, dt,
+                        )  # fmt: skip
+                        set_wn(wn)
+                        set_we(we)
+                        set_wd(wd)
+                        set_gp(gp)
+                        set_gq(gq)
+                        set_gr(gr)
+                        if ev:
+                            cp, cs, p_gauge, on = resolve(ev, roll, p1_pa, t1_k, qbar_pa, dt)
                     afc_rows = done + 1
                     set_cp(cp)
                     set_cs(cs)

@@ -749,13 +749,34 @@ class AfcStepper:
             self._s, self._k, history, row, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s
         )
         if ev:
-            if ev & EV_NOT_STEPPED:
-                # A new step length, a sub-stepped one or a refused input: the general path.
-                cmu_p, cmu_s = self.advance(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
-                st = self._s
-                return cmu_p, cmu_s, float(st[S_P_TANK] - st[S_P1]), float(st[S_COMP_ON])
-            self._events(ev)
+            return self.resolve(ev, cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
         return cmu_p, cmu_s, p_g, on
+
+    @property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The state and constants arrays :func:`recorded_step` takes (for a compiled
+        caller that steps the AFC among other models; it then calls :meth:`resolve`)."""
+        return self._s, self._k
+
+    def resolve(
+        self,
+        ev: int,
+        cmd_directional_cmu: float,
+        p1_pa: float,
+        t1_k: float,
+        qbar_pa: float,
+        dt_s: float,
+    ) -> tuple[float, float, float, float]:
+        """Finish a :func:`recorded_step` that reported events ``ev`` (non-zero), with the
+        inputs it was given; returns what :meth:`advance_recorded` returns."""
+        st = self._s
+        if ev & EV_NOT_STEPPED:
+            # A new step length, a sub-stepped one or a refused input: the general path.
+            cmu_p, cmu_s = self.advance(cmd_directional_cmu, p1_pa, t1_k, qbar_pa, dt_s)
+        else:
+            self._events(ev)
+            cmu_p, cmu_s = float(st[S_CMU_PORT]), float(st[S_CMU_STBD])
+        return cmu_p, cmu_s, float(st[S_P_TANK] - st[S_P1]), float(st[S_COMP_ON])
 
     def _events(self, ev: int) -> None:
         """What a step reported (off the hot path), in the order it happened."""

@@ -149,3 +149,45 @@ def test_recorder_block_columns_stay_row_for_row_as_the_table_grows():
     assert np.array_equal(data[:, 0], np.arange(2000))
     assert np.array_equal(rec.column("b"), 2.0 * np.arange(2000))
     assert np.array_equal(rec.column("c"), -np.arange(2000))
+
+
+def test_the_fused_vortex_and_afc_step_gives_the_separate_calls_history_bit_for_bit():
+    """The vortex's injection and the AFC step run as one compiled call after the pilot
+    (``fuse_models``); the history is the one of the separate calls in the loop's order."""
+    from jsbsim_bridge.pilots.autopilot import Waypoint, autopilot_at_trim
+    from jsbsim_bridge.sim.units import FT_TO_M, PSF_TO_PA, RANKINE_TO_K
+    from systems.afc import SIGNAL_NAMES, AfcParams, AfcStepper
+    from systems.wind import VortexField, VortexWindNed
+
+    def fly(fuse: bool) -> np.ndarray:
+        setup = setup_trimmed()
+        b = setup.bound
+        afc = AfcStepper(
+            AfcParams(metering="SVM", cut_in_psig=60.0),
+            p1_pa=b.get("p_amb") * PSF_TO_PA,
+            t1_k=b.get("t_amb") * RANKINE_TO_K,
+        )
+        ap = autopilot_at_trim(setup)
+        alt = setup.trim.altitude_ft * FT_TO_M
+        ap.set_waypoints([Waypoint(north_m=0.0, east_m=-1500.0, alt_m=alt)])
+        field = VortexField(vmax_mps=34.8, rc_m=265.0, x0_m=-800.0, y0_m=-900.0)
+        loop = Lockstep(
+            setup.fdm,
+            b,
+            pilot=ap,
+            afc=afc,
+            afc_signal_names=SIGNAL_NAMES,
+            wind=VortexWindNed(field),
+            frame=setup.frame,
+        )
+        loop.fuse_models = fuse
+        out = loop.run(40.0)
+        assert out.status == "completed", out
+        assert loop.inject_wind is not None and loop.inject_wind.vortex is not None
+        assert loop.recorder is not None
+        return loop.recorder.array()
+
+    fused, separate = fly(True), fly(False)
+    assert np.array_equal(fused, separate)
+    cmu = separate[:, -len(SIGNAL_NAMES) + SIGNAL_NAMES.index("cmu_directional")]
+    assert np.ptp(cmu) > 0.0  # the AFC and the vortex did work
