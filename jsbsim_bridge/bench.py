@@ -13,8 +13,13 @@
   starts included) to 10,000 noisy wind samples, see :func:`estimator_fit_10k_ms`;
 - ``planner_decision_ms``: one decision of each planner at its default horizon, by
   planner, see :func:`planner_decision_ms`;
+- ``cold_fly_s``: wall time of a fresh process flying the default slalom (``afcsim fly
+  slalom --out TMP``: start-up, imports, loading the compiled kernels from numba's cache,
+  trim, 300 s of flight, writing), the median of :data:`COLD_REPEATS` runs
+  (``cold_fly_samples_s``), see :func:`cold_fly_s`;
 - ``lockstep_breakdown_us``: where a lockstep step's time goes, from a separate pass with
-  each component wrapped in a timer (each wrapper adds about 0.1 us to its component):
+  each component wrapped in a timer (each wrapper adds about 0.1 us to its component; the
+  wind and the AFC, one compiled call in the timed loop, are called one by one here):
   JSBSim's ``run()`` inside the loop, the AFC step, the autopilot, the wind injection
   (the aircraft's position in the local frame, the vortex's wind and rotation there, the
   rotation into body axes and the six property writes), and the rest (state reads,
@@ -22,7 +27,11 @@
 
 Each per-step figure is the median of repeated blocks, the blocks of the different
 measurements interleaved (bare, AFC, lockstep, bare, ...) so that a change in the
-machine's load during the run affects them alike; the ratios are of medians.
+machine's load during the run affects them alike; the ratios are of medians. The per-step
+figures are the process's CPU time (``time.process_time``): on a shared machine the wall
+clock also counts the time other processes hold the core, which moves a ratio by tens of
+per cent from one block to the next. The wall-clock ratio is reported beside it
+(``lockstep_vs_bare_wall``, ``samples_wall_us``), and ``realtime_factor`` is wall-clock.
 """
 
 from __future__ import annotations
@@ -42,7 +51,31 @@ from jsbsim_bridge.sim.units import FT_TO_M, PSF_TO_PA, RANKINE_TO_K
 BLOCK_STEPS = 6000
 """Steps per timed block (50 s of flight)."""
 
-REPEATS = 5
+REPEATS = 9
+
+COLD_REPEATS = 3
+"""Fresh processes timed for ``cold_fly_s``."""
+
+
+def cold_fly_s(repeats: int = COLD_REPEATS) -> list[float]:
+    """Wall times [s] of ``repeats`` fresh processes running ``afcsim fly slalom``, each
+    into its own temporary folder."""
+    import subprocess
+    import sys
+
+    times = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            done = subprocess.run(
+                [sys.executable, "-m", "jsbsim_bridge.cli", "fly", "slalom", "--out", tmp],
+                capture_output=True,
+                text=True,
+            )
+            times.append(time.perf_counter() - t0)
+        if done.returncode != 0:
+            raise RuntimeError(f"afcsim fly slalom failed: {done.stderr.strip()}")
+    return times
 
 
 def bench_wind() -> Any:
@@ -63,12 +96,13 @@ def bench_wind() -> Any:
     )
 
 
-def _time_bare(setup: Any, steps: int) -> float:
+def _time_bare(setup: Any, steps: int) -> tuple[float, float]:
+    # (CPU, wall) per step [us]
     run = setup.fdm.run
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(steps):
         run()
-    return (time.perf_counter() - t0) / steps * 1e6
+    return (time.process_time() - c0) / steps * 1e6, (time.perf_counter() - t0) / steps * 1e6
 
 
 def _time_afc(
@@ -76,10 +110,10 @@ def _time_afc(
 ) -> float:
     advance = stepper.advance
     cmds = [0.5 * cmu_max * math.cos(math.pi * k * dt / 12.5) for k in range(steps)]
-    t0 = time.perf_counter()
+    c0 = time.process_time()
     for c in cmds:
         advance(c, p1, t1, q, dt)
-    return (time.perf_counter() - t0) / steps * 1e6
+    return (time.process_time() - c0) / steps * 1e6
 
 
 def _lockstep(setup: Any, afc: Any, signal_names: Any) -> Lockstep:
@@ -128,15 +162,16 @@ def _breakdown(
         __slots__ = ("timed_total",)
         timed_total: float
 
-        def advance(self, *args: Any) -> Any:
+        def advance_recorded(self, *args: Any) -> Any:
             t0 = time.perf_counter()
-            out = super().advance(*args)
+            out = super().advance_recorded(*args)
             self.timed_total += time.perf_counter() - t0
             return out
 
     afc = TimedAfc(params, p1_pa=p1, t1_k=t1)
     afc.timed_total = 0.0
     loop = _lockstep(setup, afc, signal_names)
+    loop.fuse_models = False  # time the wind and the AFC each on its own
     run = _Timed(setup.fdm.run)
     pilot = _Timed(loop.pilot.commands)
     assert loop.inject_wind is not None and loop.rotation == "injected"
@@ -303,18 +338,24 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
     afc_loop = AfcStepper(params, p1_pa=p1, t1_k=t1)
     loop = _lockstep(loop_setup, afc_loop, SIGNAL_NAMES)
     dt = bare_setup.fdm.get_delta_t()
-    bare, afc, lock = [], [], []
+    bare, afc, lock, bare_wall, lock_wall = [], [], [], [], []
     sim_s, wall_s = 0.0, 0.0
-    _time_bare(bare_setup, 600)  # warm-up
+    # Warm-up: JSBSim's first steps, and the compiled kernels loaded from numba's cache.
+    _time_bare(bare_setup, 600)
+    _time_afc(afc_alone, 600, dt, p1, t1, q, cmu_max)
+    loop.run(600 * dt)
     for _ in range(REPEATS):
-        bare.append(_time_bare(bare_setup, BLOCK_STEPS))
+        cpu, wall = _time_bare(bare_setup, BLOCK_STEPS)
+        bare.append(cpu)
+        bare_wall.append(wall)
         afc.append(_time_afc(afc_alone, BLOCK_STEPS, dt, p1, t1, q, cmu_max))
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = loop.run(BLOCK_STEPS * dt)
-        wall = time.perf_counter() - t0
+        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
         if out.status != "completed":
             raise RuntimeError(f"benchmark flight ended early: {out.status} {out.cause}")
-        lock.append(wall / out.steps * 1e6)
+        lock.append(cpu / out.steps * 1e6)
+        lock_wall.append(wall / out.steps * 1e6)
         sim_s += out.steps * dt
         wall_s += wall
     bare_us, afc_us, lock_us = (statistics.median(v) for v in (bare, afc, lock))
@@ -324,15 +365,20 @@ def run_bench(*, quick: bool = False, jobs: int = 2) -> dict[str, Any]:
         "afc_vs_bare": afc_us / bare_us,
         "lockstep_step_us": lock_us,
         "lockstep_vs_bare": lock_us / bare_us,
+        "lockstep_vs_bare_wall": statistics.median(lock_wall) / statistics.median(bare_wall),
         "realtime_factor": sim_s / wall_s,
         "dt_s": dt,
         "block_steps": BLOCK_STEPS,
         "repeats": REPEATS,
         "samples_us": {"bare": bare, "afc": afc, "lockstep": lock},
+        "samples_wall_us": {"bare": bare_wall, "lockstep": lock_wall},
         "lockstep_breakdown_us": _breakdown(
             setup_trimmed(), params, p1, t1, SIGNAL_NAMES, BLOCK_STEPS
         ),
     }
+    cold = cold_fly_s()
+    rep["cold_fly_s"] = statistics.median(cold)
+    rep["cold_fly_samples_s"] = cold
     rep["estimator_fit_10k_ms"] = estimator_fit_10k_ms()
     rep["planner_decision_ms"] = planner_decision_ms()
     if quick:

@@ -29,10 +29,15 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import jsbsim
+import numpy as np
 
 from jsbsim_bridge.sim.properties import Bound
 from jsbsim_bridge.sim.recorder import Recorder
 from jsbsim_bridge.sim.units import FT_TO_M, M_TO_FT, PA_TO_PSI, PSF_TO_PA, RANKINE_TO_K
+from systems.afc.stepper import AfcStepper, recorded_step
+from systems.frames import LocalFrame, north_east
+from systems.jit import jit
+from systems.wind.ned import VortexWindNed, wind_and_rotation
 
 STATE_KEYS: tuple[str, ...] = (
     "lat",
@@ -93,22 +98,19 @@ class Pilot(Protocol):
 class Afc(Protocol):
     """The pneumatic model as the loop uses it (``systems.afc.AfcStepper``)."""
 
-    compressor_on: bool
-    p_tank_pa: float
-    p1_pa: float
-    compressor_energy_j: float
-    overpressure_count: int
-    overpressure_times_s: list[float]
-    overpressure_sides: list[str]
-
-    def advance(
-        self, cmd_directional_cmu: float, p1_pa: float, t1_k: float, qbar_pa: float, dt_s: float
-    ) -> tuple[float, float]:
-        """Advance by dt; return each side's Cmu."""
-        ...
-
-    def signal_values(self) -> tuple[float, ...]:
-        """The step's signals, in the order of the model's signal names."""
+    def advance_recorded(
+        self,
+        history: Any,
+        row: int,
+        cmd_directional_cmu: float,
+        p1_pa: float,
+        t1_k: float,
+        qbar_pa: float,
+        dt_s: float,
+    ) -> tuple[float, float, float, float]:
+        """Write the signals (in the order of the model's signal names) into
+        ``history[row]``, advance by dt; return each side's Cmu, the tank's gauge
+        pressure [Pa] and the compressor's state (0/1)."""
         ...
 
     def set_compressor_failed(self, failed: bool) -> None:
@@ -162,6 +164,81 @@ ROTATION_STATES = {
 """What :attr:`WindInjection.rotation` can say."""
 
 
+_north_east = jit(north_east)
+_wind_and_rotation = jit(wind_and_rotation)
+
+
+@jit
+def vortex_injection(
+    c: np.ndarray,
+    lat: float,
+    lon: float,
+    vn: float,
+    ve: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    t: float,
+) -> tuple[float, float, float, float, float, float]:
+    """:class:`WindInjection`'s step for the vortex with its rotation, compiled: the wind
+    (NED, ft/s) and the rotation in body axes (rad/s) to write.
+
+    ``c``: the local frame (origin [rad], radii [m]), the vortex's
+    :attr:`~systems.wind.VortexWindNed.constants`, one step of travel per ft/s [m], dt [s];
+    the state in JSBSim's units, time [s].
+    """
+    n, e = _north_east(c[0], c[1], c[2], c[3], lat, lon)
+    ahead, dt = c[13], c[14]
+    w = _wind_and_rotation(
+        (c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12]),
+        n + vn * ahead,
+        e + ve * ahead,
+        t + dt,
+    )
+    on, oe, od = w[3], w[4], w[5]
+    sf, cf = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    if on or oe:
+        sp, cp = math.sin(psi), math.cos(psi)
+        a, b = cp * on + sp * oe, cp * oe - sp * on
+        cc = st * a + ct * od
+        gp, gq, gr = ct * a - st * od, cf * b + sf * cc, cf * cc - sf * b
+    else:
+        gp, gq, gr = -st * od, sf * ct * od, cf * ct * od
+    return w[0] * M_TO_FT, w[1] * M_TO_FT, w[2] * M_TO_FT, gp, gq, gr
+
+
+@jit
+def vortex_and_afc(
+    c: np.ndarray,
+    s: np.ndarray,
+    k: np.ndarray,
+    history: np.ndarray,
+    row: int,
+    lat: float,
+    lon: float,
+    vn: float,
+    ve: float,
+    phi: float,
+    theta: float,
+    psi: float,
+    t: float,
+    roll: float,
+    p1_pa: float,
+    t1_k: float,
+    qbar_pa: float,
+    dt: float,
+) -> tuple[int, float, float, float, float, float, float, float, float, float, float]:
+    """Steps 2 and 4 of the loop in one compiled call, for the vortex with its rotation and
+    the AFC model: :func:`vortex_injection`, then
+    :func:`systems.afc.stepper.recorded_step` (``s``, ``k``: the model's arrays). Returns
+    the AFC's events, the six wind and rotation values, each side's Cmu, the tank's gauge
+    pressure [Pa] and the compressor's state."""
+    wn, we, wd, gp, gq, gr = vortex_injection(c, lat, lon, vn, ve, phi, theta, psi, t)
+    ev, cp, cs, p_g, on = recorded_step(s, k, history, row, roll, p1_pa, t1_k, qbar_pa, dt)
+    return ev, wn, we, wd, gp, gq, gr, cp, cs, p_g, on
+
+
 class WindInjection:
     """Step 2 of the loop: the wind at the aircraft, written to JSBSim.
 
@@ -204,6 +281,9 @@ class WindInjection:
         self, wind: WindField, frame: Any, bound: Bound, *, rotation: bool, dt: float
     ) -> None:
         has_gusts = bound.has("gusts")
+        self.vortex: np.ndarray | None = None
+        """The compiled case's constants (:func:`vortex_injection`), else None."""
+        self.writers: tuple[Callable[[float], None], ...] = ()
         if not rotation:
             self.rotation = "off"
         elif not has_gusts:
@@ -229,6 +309,26 @@ class WindInjection:
         else:
             field = wind.wind_ned
         sin, cos = math.sin, math.cos
+        if rotate and isinstance(wind, VortexWindNed) and isinstance(frame, LocalFrame):
+            # The survey's case, compiled: the same arithmetic as inject() below.
+            radii = (frame.meridional_radius_m, frame.east_radius_m)
+            c = np.array((*frame.origin_rad, *radii, *wind.constants, ahead, dt))
+            self.vortex = c
+            self.writers = (set_wn, set_we, set_wd, set_gp, set_gq, set_gr)
+
+            def inject_vortex(t: float, x: Sequence[float]) -> None:
+                wn, we, wd, gp, gq, gr = vortex_injection(
+                    c, x[I_LAT], x[I_LON], x[I_VN], x[I_VE], x[I_PHI], x[I_THETA], x[I_PSI], t
+                )
+                set_wn(wn)
+                set_we(we)
+                set_wd(wd)
+                set_gp(gp)
+                set_gq(gq)
+                set_gr(gr)
+
+            self.inject: Callable[[float, Sequence[float]], None] = inject_vortex
+            return
 
         def inject(t: float, x: Sequence[float]) -> None:
             n, e = to_ne(x[I_LAT], x[I_LON])
@@ -258,7 +358,7 @@ class WindInjection:
                 set_gq(sf * ct * od)
                 set_gr(cf * ct * od)
 
-        self.inject: Callable[[float, Sequence[float]], None] = inject
+        self.inject = inject
 
     def __call__(self, t: float, x: Sequence[float]) -> None:
         """Write the wind (and rotation) at state ``x`` and time ``t``."""
@@ -337,6 +437,9 @@ class Lockstep:
         self.script = script
         self.roll_to_aileron = roll_to_aileron
         self.dt = fdm.get_delta_t()
+        self.fuse_models = True
+        """Run the vortex's injection and the AFC step as one compiled call where both
+        are the compiled kinds (False: separate calls, as the bench's breakdown times)."""
         self.recorder: Recorder | None = None
         if afc is not None and roll_to_aileron:
             raise ValueError("the roll output goes to the AFC model or the aileron, not both")
@@ -375,7 +478,12 @@ class Lockstep:
         recorded so far is kept.
         """
         b = self.bound
-        getters = tuple(b.node(k).get_double_value for k in STATE_KEYS)
+        # One name per state read: a list display of calls costs a third less than a
+        # comprehension over the getters (which runs as its own frame in CPython 3.11).
+        (
+            lat, lon, h_sl, h_agl, vt, phi, theta, psi, p, q, r, alpha, beta, qbar, p_amb,
+            t_amb, v_north, v_east, v_down,
+        ) = (b.node(k).get_double_value for k in STATE_KEYS)  # fmt: skip
         set_elev = b.node("elevator").set_double_value
         set_rud = b.node("rudder").set_double_value
         set_thr = b.node("throttle").set_double_value
@@ -391,13 +499,28 @@ class Lockstep:
             set_tank = b.node("afc_tank_psig").set_double_value
             set_comp = b.node("afc_compressor_on").set_double_value
             get_failed = b.node("afc_compressor_failed").get_double_value
-            afc_signals = afc.signal_values
+            advance = afc.advance_recorded
             # A script fails the compressor through fcs/afc/compressor-failed; the model's
             # own setting stands until the property changes.
             prop_failed = get_failed() > 0.5
             if prop_failed:
                 afc.set_compressor_failed(True)
         inject = self.inject_wind
+        # The vortex's injection and the AFC step in one compiled call (vortex_and_afc):
+        # the pilot neither reads nor changes what the wind writes, so step 2 can run
+        # with step 4, after the pilot, with the same result.
+        fused = None
+        if (
+            self.fuse_models
+            and inject is not None
+            and inject.vortex is not None
+            and isinstance(afc, AfcStepper)
+        ):
+            fused = inject.vortex
+            afc_s, afc_k = afc.arrays
+            resolve = afc.resolve
+            set_wn, set_we, set_wd, set_gp, set_gq, set_gr = inject.writers
+            inject = None
         dt = self.dt
         if duration_s is None:
             if not self.script:
@@ -407,16 +530,22 @@ class Lockstep:
         else:
             steps = max(1, round(duration_s / dt))
             capacity = steps + 1
-        rec = Recorder(self.columns, capacity)
+        n_state = len(self.columns) - len(self.afc_signal_names)
+        rec = Recorder(self.columns[:n_state], capacity, self.columns[n_state:])
         self.recorder = rec
         append, flush = rec.append, rec.maybe_flush
+        history = rec.block
         observers = [(o, o.period_s) for o in self.observers]
         t = time_now()
         next_obs = [t - 0.5 * dt] * len(observers)
         status, cause, done = "completed", "", 0
+        afc_rows = 0  # rows whose AFC signals are written
         try:
             for done in range(steps):
-                x = [g() for g in getters]
+                x = [
+                    lat(), lon(), h_sl(), h_agl(), vt(), phi(), theta(), psi(), p(), q(), r(),
+                    alpha(), beta(), qbar(), p_amb(), t_amb(), v_north(), v_east(), v_down(),
+                ]  # fmt: skip
                 # A NaN anywhere in the state reaches these within a step (coupled dynamics).
                 chk = x[I_H] + x[I_PHI] + x[I_THETA] + x[I_P] + x[I_Q] + x[I_R]
                 if not x[I_VT] < MAX_TAS_FPS or chk != chk:
@@ -435,25 +564,36 @@ class Lockstep:
                     set_thr(thr)
                     if set_ail is not None:
                         set_ail(roll)
+                append((t, *x, roll, elev, rud, thr))
                 if afc is not None:
                     if (get_failed() > 0.5) is not prop_failed:
                         prop_failed = not prop_failed
                         afc.set_compressor_failed(prop_failed)
                     # The row holds the state at t: the AFC's too, before it advances.
-                    append((t, *x, roll, elev, rud, thr, *afc_signals()))
-                    cp, cs = afc.advance(
-                        roll,
-                        x[I_PAMB] * PSF_TO_PA,
-                        x[I_TAMB] * RANKINE_TO_K,
-                        x[I_QBAR] * PSF_TO_PA,
-                        dt,
-                    )
+                    p1_pa = x[I_PAMB] * PSF_TO_PA
+                    t1_k = x[I_TAMB] * RANKINE_TO_K
+                    qbar_pa = x[I_QBAR] * PSF_TO_PA
+                    if fused is None:
+                        cp, cs, p_gauge, on = advance(history, done, roll, p1_pa, t1_k, qbar_pa, dt)
+                    else:
+                        ev, wn, we, wd, gp, gq, gr, cp, cs, p_gauge, on = vortex_and_afc(
+                            fused, afc_s, afc_k, history, done,
+                            x[I_LAT], x[I_LON], x[I_VN], x[I_VE], x[I_PHI], x[I_THETA],
+                            x[I_PSI], t, roll, p1_pa, t1_k, qbar_pa, dt,
+                        )  # fmt: skip
+                        set_wn(wn)
+                        set_we(we)
+                        set_wd(wd)
+                        set_gp(gp)
+                        set_gq(gq)
+                        set_gr(gr)
+                        if ev:
+                            cp, cs, p_gauge, on = resolve(ev, roll, p1_pa, t1_k, qbar_pa, dt)
+                    afc_rows = done + 1
                     set_cp(cp)
                     set_cs(cs)
-                    set_tank((afc.p_tank_pa - afc.p1_pa) * PA_TO_PSI)
-                    set_comp(1.0 if afc.compressor_on else 0.0)
-                else:
-                    append((t, *x, roll, elev, rud, thr))
+                    set_tank(p_gauge * PA_TO_PSI)
+                    set_comp(on)
                 if observers:
                     stop = None
                     for i, (obs, period) in enumerate(observers):
@@ -473,11 +613,14 @@ class Lockstep:
                     done += 1
                     break
                 t = time_now()
-                flush()
+                if flush():
+                    history = rec.block
             else:
                 done = steps
         except KeyboardInterrupt:
             status, cause = "interrupted", f"interrupted at t = {t:.2f} s"
+            if afc is not None and len(rec) > afc_rows:
+                rec.drop_last()  # its AFC signals may be missing
         except ValueError as exc:  # a model refused a non-finite value: stop, name it
             status, cause = "diverged", f"at t = {t:.2f} s: {exc}"
         return RunOutcome(status=status, end_time_s=t, steps=done, cause=cause)

@@ -3,14 +3,18 @@
 The lockstep loop appends one tuple of raw values per step. Tuples are staged in a short
 list and copied into a preallocated numpy array in blocks: a per-step numpy row write
 costs about 1 us in CPython, a list append about 0.06 us and a block copy a few tenths of
-a microsecond per row. Unit conversion to the output columns happens once, vectorised,
-when the history is written.
+a microsecond per row. Columns a compiled model writes itself (the AFC signals, written
+by its kernel at each step: :meth:`systems.afc.AfcStepper.advance_recorded`) live in a
+second preallocated array, :attr:`Recorder.block`, row for row with the appended ones.
+Unit conversion to the output columns happens once, vectorised, when the history is
+written.
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
+import itertools
 import json
 import math
 import os
@@ -31,33 +35,58 @@ class Recorder:
     columns
         Names of the raw values in each appended row.
     capacity
-        Rows to preallocate; the array grows (doubling) if a run goes longer.
+        Rows to preallocate; the arrays grow (doubling) if a run goes longer.
+    block_columns
+        Names of the columns written directly into :attr:`block` (after ``columns``):
+        row ``len(recorder)`` is the one the next :meth:`append` makes; the block always
+        has room for the rows until the next flush.
     """
 
-    def __init__(self, columns: Sequence[str], capacity: int) -> None:
-        self.columns = tuple(columns)
-        self._data = np.empty((max(capacity, _BLOCK), len(self.columns)))
+    def __init__(
+        self, columns: Sequence[str], capacity: int, block_columns: Sequence[str] = ()
+    ) -> None:
+        self._appended = len(columns)
+        self.columns = tuple(columns) + tuple(block_columns)
         self._rows = 0
         self._stage: list[tuple[float, ...]] = []
         self.append = self._stage.append  # the hot path: one list append per step
+        # One array for all columns; the block is a view of its last ones.
+        self._data: np.ndarray = np.zeros((max(capacity, _BLOCK) + _BLOCK + 1, len(self.columns)))
+        self.block = self._data[:, self._appended :]
+
+    def _allocate(self, rows: int) -> None:
+        data = np.zeros((rows, len(self.columns)))
+        data[: self._data.shape[0]] = self._data
+        self._data = data
+        self.block = data[:, self._appended :]
 
     def _flush(self) -> None:
         n = len(self._stage)
         if n == 0:
             return
         end = self._rows + n
-        if end > self._data.shape[0]:
-            grown = np.empty((max(end, 2 * self._data.shape[0]), self._data.shape[1]))
-            grown[: self._rows] = self._data[: self._rows]
-            self._data = grown
-        self._data[self._rows : end] = self._stage
+        if end + _BLOCK + 1 > self._data.shape[0]:
+            self._allocate(max(end + _BLOCK + 1, 2 * self._data.shape[0]))
+        # fromiter over the flattened rows: a third cheaper than converting the tuples.
+        flat = np.fromiter(itertools.chain.from_iterable(self._stage), float, n * self._appended)
+        self._data[self._rows : end, : self._appended] = flat.reshape(n, -1)
         self._rows = end
         self._stage.clear()
 
-    def maybe_flush(self) -> None:
-        """Copy staged rows into the array once a block has accumulated."""
-        if len(self._stage) >= _BLOCK:
-            self._flush()
+    def maybe_flush(self) -> bool:
+        """Copy staged rows into the array once a block has accumulated; True when it did
+        (:attr:`block` may then be a view of a new, larger array)."""
+        if len(self._stage) < _BLOCK:
+            return False
+        self._flush()
+        return True
+
+    def drop_last(self) -> None:
+        """Forget the last appended row (a step interrupted half-recorded)."""
+        if self._stage:
+            self._stage.pop()
+        elif self._rows:
+            self._rows -= 1
 
     def array(self) -> np.ndarray:
         """All rows recorded so far (a view, shape ``(rows, columns)``)."""
