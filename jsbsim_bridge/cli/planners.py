@@ -87,14 +87,12 @@ def planned_survey(args: argparse.Namespace) -> bool:
     return False
 
 
-def cmd_survey_planned(args: argparse.Namespace) -> int:
-    """Fly a closed-loop survey with a planner, report (and write) it."""
+def closed_config(args: argparse.Namespace, *, mode: str, agents: int = 1) -> Any:
+    """The closed-loop survey of the parsed options (``afcsim survey --path PLANNER``, and
+    ``afcsim serve`` with a survey path): a ``ClosedSurveyConfig``."""
     from jsbsim_bridge.flights.survey import SurveyConfig
-    from jsbsim_bridge.flights.survey_closed import ClosedSurveyConfig, run_closed_survey
-    from jsbsim_bridge.flights.survey_closed_output import (
-        CLOSED_SURVEY_FILES,
-        write_closed_survey,
-    )
+    from jsbsim_bridge.flights.survey_closed import ClosedSurveyConfig
+    from jsbsim_bridge.flights.survey_jsbsim import resolve_root
 
     def given(name: str, default: Any) -> Any:
         value = getattr(args, name)
@@ -102,22 +100,26 @@ def cmd_survey_planned(args: argparse.Namespace) -> int:
 
     survey = SurveyConfig(
         field=args.field,
+        standoff_m=args.standoff,
         measure=args.measure,
         noise_mps=args.noise,
         seed=args.seed,
-        mode=args.mode,
+        mode=mode,
         vmax_mps=args.vmax,
         rc_m=args.rc,
         sense=1 if args.sense == "ccw" else -1,
         drift=args.drift,
         fit_drift=args.fit_drift,
         per_aircraft=args.per_aircraft,
+        aircraft=args.aircraft or "afcuas",
+        root=resolve_root(args.root),
+        rotation=not args.no_rotation,
     )
     defaults = ClosedSurveyConfig()
-    config = ClosedSurveyConfig(
+    return ClosedSurveyConfig(
         survey=survey,
         planner=args.path,
-        agents=1 if args.agents is None else args.agents,
+        agents=agents,
         heading_limit_deg=args.heading_limit,
         horizon=args.horizon,
         budget_m=given("budget_m", defaults.budget_m),
@@ -125,6 +127,17 @@ def cmd_survey_planned(args: argparse.Namespace) -> int:
         start_bearing_deg=given("start_bearing", defaults.start_bearing_deg),
         crb_target_pct=given("crb_target", defaults.crb_target_pct),
     )
+
+
+def cmd_survey_planned(args: argparse.Namespace) -> int:
+    """Fly a closed-loop survey with a planner, report (and write) it."""
+    from jsbsim_bridge.flights.survey_closed import run_closed_survey
+    from jsbsim_bridge.flights.survey_closed_output import (
+        CLOSED_SURVEY_FILES,
+        write_closed_survey,
+    )
+
+    config = closed_config(args, mode=args.mode, agents=1 if args.agents is None else args.agents)
     if args.out is None:
         run = run_closed_survey(config)
     else:

@@ -17,7 +17,6 @@ from jsbsim_bridge.cli.planners import (
     cmd_survey_planned,
     planned_survey,
 )
-from jsbsim_bridge.errors import AfcsimError
 
 
 def cmd_survey(args: argparse.Namespace) -> int:
@@ -27,20 +26,6 @@ def cmd_survey(args: argparse.Namespace) -> int:
     from jsbsim_bridge.flights.survey_output import write_survey
 
     if planned_survey(args):  # a planner's path: the closed loop (jsbsim_bridge.cli.planners)
-        jsbsim_only = [
-            flag
-            for flag, given in (
-                ("--aircraft", args.aircraft != "afcuas"),
-                ("--root", args.root is not None),
-                ("--no-rotation", args.no_rotation),
-            )
-            if given
-        ]
-        if jsbsim_only:
-            raise AfcsimError(
-                f"{', '.join(jsbsim_only)} apply to a JSBSim survey of a predetermined path; "
-                f"the planner {args.path} flies the kinematic mode"
-            )
         return cmd_survey_planned(args)
     agents = args.agents if args.agents is not None else (2 if args.path == "multi-slalom" else 1)
     config = SurveyConfig(
@@ -120,15 +105,105 @@ def cmd_survey(args: argparse.Namespace) -> int:
     return 0 if s["status"] == "completed" else 1
 
 
-def add_survey(sub: Any) -> None:
-    """The ``afcsim survey`` subcommand."""
-    p = sub.add_parser("survey", help="fly a predetermined vortex survey and estimate the vortex")
+VORTEX_DEFAULTS: dict[str, Any] = {
+    "field": "isolated",
+    "standoff": 1000.0,
+    "measure": "ideal",
+    "noise": 0.0,
+    "seed": 1,
+    "no_rotation": False,
+    "vmax": 34.8,
+    "rc": 265.0,
+    "sense": "ccw",
+    "drift": "none",
+    "fit_drift": False,
+    "per_aircraft": "sum",
+}
+"""Defaults of the options of :func:`add_vortex_options`, by destination."""
+
+
+def add_vortex_options(p: Any, *, unset: bool = False) -> None:
+    """The survey's vortex, measurement and estimator options (``afcsim survey``, and
+    ``afcsim serve`` with a survey path). ``unset``: every default None, so that a command
+    can tell the options given (:data:`VORTEX_DEFAULTS` holds the real ones). ``p``: a
+    parser or an argument group."""
+
+    def default(dest: str) -> Any:
+        return None if unset else VORTEX_DEFAULTS[dest]
+
     p.add_argument(
         "--field",
         choices=("isolated", "embedded"),
-        default="isolated",
+        default=default("field"),
         help="isolated vortex, or embedded in a 10 m/s bulk flow towards 70 deg",
     )
+    p.add_argument(
+        "--standoff",
+        type=number(-1e9, 1e9),
+        default=default("standoff"),
+        help="closest planned distance to the vortex centre, m (default 1000)",
+    )
+    p.add_argument(
+        "--measure",
+        choices=("ideal", "direct"),
+        default=default("measure"),
+        help="ideal (field at the position) or direct (ground minus air velocity "
+        "with sensor errors)",
+    )
+    p.add_argument(
+        "--noise",
+        type=number(-1e9, 1e9),
+        default=default("noise"),
+        help="white noise on each measured wind component, m/s (default 0)",
+    )
+    p.add_argument("--seed", type=int, default=default("seed"), help="noise seed (default 1)")
+    p.add_argument(
+        "--no-rotation",
+        action="store_true",
+        default=default("no_rotation"),
+        help="jsbsim mode: inject the wind only, not the vortex's rotation as rotational gusts",
+    )
+    p.add_argument(
+        "--vmax",
+        type=number(-1e9, 1e9),
+        default=default("vmax"),
+        help="true peak tangential speed, m/s (default 34.8)",
+    )
+    p.add_argument(
+        "--rc",
+        type=number(-1e9, 1e9),
+        default=default("rc"),
+        help="true core radius, m (default 265)",
+    )
+    p.add_argument(
+        "--sense",
+        choices=("ccw", "cw"),
+        default=default("sense"),
+        help="rotation seen from above (default ccw, cyclonic)",
+    )
+    p.add_argument(
+        "--drift",
+        choices=("none", "bulk"),
+        default=default("drift"),
+        help="the vortex drifts with the bulk flow (embedded field)",
+    )
+    p.add_argument(
+        "--fit-drift",
+        action="store_true",
+        default=default("fit_drift"),
+        help="estimate the centre's velocity too (two more parameters)",
+    )
+    p.add_argument(
+        "--per-aircraft",
+        choices=("sum", "mean"),
+        default=default("per_aircraft"),
+        help="each aircraft's cost: sum (default) or mean over its samples",
+    )
+
+
+def add_survey(sub: Any) -> None:
+    """The ``afcsim survey`` subcommand."""
+    p = sub.add_parser("survey", help="fly a predetermined vortex survey and estimate the vortex")
     p.add_argument(
         "--path",
         choices=("loiter-radius", "loiter-offset", "slalom", "multi-slalom", *PLANNER_PATHS),
@@ -142,26 +217,6 @@ def add_survey(sub: Any) -> None:
         default=None,
         help="aircraft: 1, or 2-4 for multi-slalom (default 2 there)",
     )
-    p.add_argument(
-        "--standoff",
-        type=number(-1e9, 1e9),
-        default=1000.0,
-        help="closest planned distance to the vortex centre, m (default 1000)",
-    )
-    p.add_argument(
-        "--measure",
-        choices=("ideal", "direct"),
-        default="ideal",
-        help="ideal (field at the position) or direct (ground minus air velocity "
-        "with sensor errors)",
-    )
-    p.add_argument(
-        "--noise",
-        type=number(-1e9, 1e9),
-        default=0.0,
-        help="white noise on each measured wind component, m/s (default 0)",
-    )
-    p.add_argument("--seed", type=int, default=1, help="noise seed (default 1)")
     p.add_argument(
         "--mode",
         choices=("kinematic", "jsbsim"),
@@ -183,43 +238,7 @@ def add_survey(sub: Any) -> None:
         help="jsbsim mode: JSBSim root directory of --aircraft (default: the installed "
         "project's; 'jsbsim': the jsbsim package's own, e.g. for c172x)",
     )
-    p.add_argument(
-        "--no-rotation",
-        action="store_true",
-        help="jsbsim mode: inject the wind only, not the vortex's rotation as rotational gusts",
-    )
-    p.add_argument(
-        "--vmax",
-        type=number(-1e9, 1e9),
-        default=34.8,
-        help="true peak tangential speed, m/s (default 34.8)",
-    )
-    p.add_argument(
-        "--rc", type=number(-1e9, 1e9), default=265.0, help="true core radius, m (default 265)"
-    )
-    p.add_argument(
-        "--sense",
-        choices=("ccw", "cw"),
-        default="ccw",
-        help="rotation seen from above (default ccw, cyclonic)",
-    )
-    p.add_argument(
-        "--drift",
-        choices=("none", "bulk"),
-        default="none",
-        help="the vortex drifts with the bulk flow (embedded field)",
-    )
-    p.add_argument(
-        "--fit-drift",
-        action="store_true",
-        help="estimate the centre's velocity too (two more parameters)",
-    )
-    p.add_argument(
-        "--per-aircraft",
-        choices=("sum", "mean"),
-        default="sum",
-        help="each aircraft's cost: sum (default) or mean over its samples",
-    )
+    add_vortex_options(p)
     p.add_argument(
         "--out",
         type=Path,

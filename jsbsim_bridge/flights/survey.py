@@ -233,21 +233,22 @@ def build_field(config: SurveyConfig) -> VortexField:
     return f.drifting_with_bulk() if config.drift == "bulk" else f
 
 
+def jsbsim_options(config: SurveyConfig) -> JsbsimSurveyOptions:
+    """How the JSBSim mode flies a configuration (aircraft, airspeed, bank, rotation, AFC)."""
+    return JsbsimSurveyOptions(
+        aircraft=config.aircraft,
+        root=config.root,
+        airspeed_mps=config.point_mass.airspeed_mps,
+        bank_limit_rad=config.point_mass.bank_limit_rad,
+        rotation=config.rotation,
+        afc=config.afc,
+    )
+
+
 def _fly_jsbsim_mode(
     plan: SurveyPlan, field: VortexField, config: SurveyConfig
 ) -> list[FlownTrack]:
-    return fly_jsbsim(
-        plan,
-        field,
-        JsbsimSurveyOptions(
-            aircraft=config.aircraft,
-            root=config.root,
-            airspeed_mps=config.point_mass.airspeed_mps,
-            bank_limit_rad=config.point_mass.bank_limit_rad,
-            rotation=config.rotation,
-            afc=config.afc,
-        ),
-    )
+    return fly_jsbsim(plan, field, jsbsim_options(config))
 
 
 def _fly_kinematic_mode(

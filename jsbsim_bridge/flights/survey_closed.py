@@ -26,7 +26,7 @@ import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -37,8 +37,10 @@ from jsbsim_bridge.flights.survey import (
     SurveyRun,
     _summary,
     build_field,
+    jsbsim_options,
     one_blas_thread,
 )
+from jsbsim_bridge.flights.survey_closed_jsbsim import JsbsimFlyer
 from jsbsim_bridge.flights.survey_closed_kinematic import KinematicFlyer
 from systems.survey.closed_loop import (
     END_REASONS,
@@ -172,8 +174,11 @@ def _kinematic_flyer(
 def _jsbsim_flyer(
     truth: VortexField, starts: Sequence[AircraftFix], config: ClosedSurveyConfig
 ) -> Flyer:
-    raise AfcsimError(
-        "--mode jsbsim is not yet available for the planners; fly them with --mode kinematic"
+    return JsbsimFlyer(
+        truth,
+        starts,
+        options=jsbsim_options(config.survey),
+        alt_m=PathGeometry().altitude_m,
     )
 
 
@@ -219,8 +224,14 @@ def start_fixes(config: ClosedSurveyConfig, truth: VortexField) -> tuple[Aircraf
     return tuple(out)
 
 
-def build_planner(config: ClosedSurveyConfig, truth: VortexField) -> Planner:
-    """The configured planner (or the predetermined baseline round the true centre)."""
+def build_planner(
+    config: ClosedSurveyConfig, truth: VortexField, *, plan_agents: int | None = None
+) -> Planner:
+    """The configured planner (or the predetermined baseline round the true centre).
+
+    ``plan_agents``: the aircraft of a predetermined plan's geometry (a multi-slalom's 2
+    to 4 lines), of which the first ``config.agents`` paths are flown (None: as many as
+    ``config.agents``)."""
     s = config.survey
     common: dict[str, Any] = {
         "step_m": config.step_m,
@@ -232,10 +243,11 @@ def build_planner(config: ClosedSurveyConfig, truth: VortexField) -> Planner:
             plan = plan_survey(
                 config.planner,
                 standoff_m=s.standoff_m,
-                agents=config.agents,
+                agents=config.agents if plan_agents is None else plan_agents,
                 centre=truth.centre(0.0),
                 sense=truth.sense,
             )
+            plan = replace(plan, paths=plan.paths[: config.agents])
             return PredeterminedPlanner(
                 plan, PlannerSettings(**common), label=f"{config.planner}@{s.standoff_m:g}"
             )
@@ -286,7 +298,8 @@ def run_closed_survey(config: ClosedSurveyConfig) -> ClosedSurveyRun:
             presumed_centre=truth.centre(0.0),
             timer=time.perf_counter,
         )
-    tracks = _tracks(loop, s.point_mass.bank_limit_rad)
+    info = flyer.info() if isinstance(flyer, JsbsimFlyer) else None
+    tracks = _tracks(loop, s.point_mass.bank_limit_rad, info)
     plan = _issued_plan(loop, starts, truth)
     final = _final_estimate(loop)
     summary = _summary(s, truth, model, plan, tracks, loop.samples, final)
@@ -314,13 +327,20 @@ def _final_estimate(loop: LoopResult) -> Estimate | None:
     return loop.estimate
 
 
-def _tracks(loop: LoopResult, bank_limit_rad: float) -> tuple[FlownTrack, ...]:
-    """Each aircraft's legs joined into one flown track."""
+def _tracks(
+    loop: LoopResult, bank_limit_rad: float, info: Sequence[dict[str, Any]] | None = None
+) -> tuple[FlownTrack, ...]:
+    """Each aircraft's legs joined into one flown track (with the flyer's facts about
+    each flight, and the AFC tank's lowest pressure where the aircraft has one)."""
     out = []
-    for legs in loop.legs:
+    for i, legs in enumerate(loop.legs):
         agent = legs[0].agent if legs else 0
         states = _join([leg.states for leg in legs])
         xt = np.concatenate([leg.cross_track_m for leg in legs]) if legs else np.empty(0)
+        names = [k for k in legs[0].extra if all(k in leg.extra for leg in legs)] if legs else []
+        extra = {k: np.concatenate([np.asarray(leg.extra[k]) for leg in legs]) for k in names}
+        facts = info[i] if info is not None else {}
+        tank = extra.get("tank_psig") if facts.get("roll_channel") == "afc" else None
         failed = [leg for leg in legs if leg.status != "completed"]
         out.append(
             FlownTrack(
@@ -329,7 +349,9 @@ def _tracks(loop: LoopResult, bank_limit_rad: float) -> tuple[FlownTrack, ...]:
                 cause=failed[0].cause if failed else "",
                 states=states,
                 cross_track_m=xt,
-                quality=PathQuality.of(xt, states, bank_limit_rad),
+                quality=PathQuality.of(xt, states, bank_limit_rad, tank),
+                extra=extra,
+                info=facts,
             )
         )
     return tuple(out)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -64,7 +64,7 @@ from jsbsim_bridge.sim.units import (
 )
 from systems.afc import AfcValidityWarning
 from systems.frames import SURVEY_ORIGIN, LocalFrame
-from systems.survey.guidance import PathTracker
+from systems.survey.guidance import GuidanceOutput, PathTracker
 from systems.survey.measure import SAMPLE_RATE_HZ, FlightStates
 from systems.survey.paths import PlannedPath, SurveyPlan
 from systems.survey.track import (
@@ -188,14 +188,72 @@ def _trimmed_in_wind(
     return Setup(fdm=fdm, bound=b, trim=trim, frame=o.frame)
 
 
-def _fly_one(path: PlannedPath, wind: VortexWindNed, o: JsbsimSurveyOptions) -> FlownTrack:
+@dataclass(kw_only=True, eq=False)
+class SurveyAircraft:
+    """One airframe trimmed at the start of its path, with what flies it: the AFC model
+    (None without the channel), the autopilot's inner loops and the path pilot."""
+
+    setup: Setup
+    afc: Any
+    pilot: PathPilot
+    channel: str
+    cmu_limit: float
+    working_psig: float
+    options: JsbsimSurveyOptions
+
+    def lockstep(self, wind: VortexWindNed, observers: Sequence[Any]) -> Lockstep:
+        """The lockstep loop of this aircraft in the vortex, with ``observers``."""
+        from systems.afc import SIGNAL_NAMES
+
+        s = self.setup
+        return Lockstep(
+            s.fdm,
+            s.bound,
+            pilot=self.pilot,
+            afc=self.afc,
+            afc_signal_names=SIGNAL_NAMES if self.afc is not None else (),
+            wind=wind,
+            frame=s.frame,
+            observers=observers,
+            rotation=self.options.rotation,
+            roll_to_aileron=self.channel == "aileron",
+        )
+
+    def info(self, loop: Lockstep, steps: int) -> dict[str, Any]:
+        """Facts about the flight for its track's ``info``."""
+        afc, s = self.afc, self.setup
+        return {
+            "aircraft": s.fdm.get_model_name(),
+            "roll_channel": self.channel,
+            "rotation": loop.rotation,
+            "airspeed_mps": self.options.airspeed_mps,
+            "trim_throttle": s.trim.throttle,
+            "trim_alpha_deg": s.trim.alpha_deg,
+            "cmu_limit": self.cmu_limit if afc is not None else None,
+            "l1_period_s": self.pilot.l1_period_s,
+            "jsbsim_steps": steps,
+            "afc_validity": [f["message"] for f in afc.validity_report()["flags"]]
+            if afc is not None
+            else [],
+        }
+
+
+def prepare_aircraft(
+    path: PlannedPath,
+    wind: VortexWindNed,
+    o: JsbsimSurveyOptions,
+    pilot: Callable[..., PathPilot] = PathPilot,
+) -> SurveyAircraft:
+    """Load, trim on the path's first point in its wind, and set up the AFC model, the
+    autopilot and ``pilot`` (:class:`PathPilot` or a subclass, called as PathPilot is)
+    along the path's waypoints (steps 1 and 2 of the module docstring)."""
     s = _start(path, wind, o)
     b = s.bound
     afc: Any = None
     working_psig = math.nan
     cmu_limit = 0.0
     if b.has("afc"):
-        from systems.afc import SIGNAL_NAMES, AfcParams, AfcStepper, max_cmu
+        from systems.afc import AfcParams, AfcStepper, max_cmu
 
         params = o.afc if o.afc is not None else AfcParams()
         p1, t1 = b.get("p_amb") * PSF_TO_PA, b.get("t_amb") * RANKINE_TO_K
@@ -211,7 +269,7 @@ def _fly_one(path: PlannedPath, wind: VortexWindNed, o: JsbsimSurveyOptions) -> 
         ap = autopilot_at_trim(s, gains=Gains(k_offload=0.0))
         channel = "aileron"
     wp = path.waypoint_array
-    pilot = PathPilot(
+    flier = pilot(
         ap,
         wp[:, 0],
         wp[:, 1],
@@ -221,19 +279,23 @@ def _fly_one(path: PlannedPath, wind: VortexWindNed, o: JsbsimSurveyOptions) -> 
         bank_limit_rad=o.bank_limit_rad,
         l1_period_s=o.l1_period_s,
     )
-    monitor = _Monitor(path, wind, s, pilot, afc, working_psig, o)
-    loop = Lockstep(
-        s.fdm,
-        b,
-        pilot=pilot,
+    return SurveyAircraft(
+        setup=s,
         afc=afc,
-        afc_signal_names=SIGNAL_NAMES if afc is not None else (),
-        wind=wind,
-        frame=s.frame,
-        observers=(monitor,),
-        rotation=o.rotation,
-        roll_to_aileron=channel == "aileron",
+        pilot=flier,
+        channel=channel,
+        cmu_limit=cmu_limit,
+        working_psig=working_psig,
+        options=o,
     )
+
+
+def _fly_one(path: PlannedPath, wind: VortexWindNed, o: JsbsimSurveyOptions) -> FlownTrack:
+    craft = prepare_aircraft(path, wind, o)
+    wp = path.waypoint_array
+    tracker = PathTracker(wp[:, 0], wp[:, 1], bank_limit_rad=o.bank_limit_rad)
+    monitor = SurveyMonitor(tracker, path.agent, wind, craft)
+    loop = craft.lockstep(wind, (monitor,))
     steps = 0
     with warnings.catch_warnings():
         # The AFC model's validity warnings go into the flight's info instead.
@@ -249,60 +311,63 @@ def _fly_one(path: PlannedPath, wind: VortexWindNed, o: JsbsimSurveyOptions) -> 
         status, cause = monitor.status, monitor.cause
     else:  # the lockstep's own guards: diverged, ground
         status, cause = out.status, out.cause
-    info = {
-        "aircraft": s.fdm.get_model_name(),
-        "roll_channel": channel,
-        "rotation": loop.rotation,
-        "airspeed_mps": o.airspeed_mps,
-        "trim_throttle": s.trim.throttle,
-        "trim_alpha_deg": s.trim.alpha_deg,
-        "cmu_limit": cmu_limit if afc is not None else None,
-        "l1_period_s": pilot.l1_period_s,
-        "jsbsim_steps": steps,
-        "afc_validity": [f["message"] for f in afc.validity_report()["flags"]]
-        if afc is not None
-        else [],
-    }
-    return monitor.track(status, cause, info)
+    return monitor.track(status, cause, craft.info(loop, steps))
 
 
-class _Monitor:
+class SurveyMonitor:
     """The flight's 10 Hz observer: samples the state, and ends the flight when the path
-    is flown or cannot be (see :func:`systems.survey.track.flight_check`)."""
+    is flown or cannot be (see :func:`systems.survey.track.flight_check`).
+
+    Parameters
+    ----------
+    tracker
+        The path the cross-track error and the progress are measured against (its own
+        tracker, not the pilot's: the samples do not depend on the guidance's schedule).
+    agent
+        Index of the aircraft.
+    wind
+        The vortex (for the checks' wind and distance).
+    craft
+        The aircraft (pilot, AFC, options).
+
+    A subclass may measure against a path that changes (:meth:`guide`) and fly on past
+    its end (:attr:`open_ended`: the end of the path, the cross-track limit and the time
+    limit do not end the flight).
+    """
 
     period_s = 1.0 / SAMPLE_RATE_HZ
+    open_ended = False
 
     def __init__(
-        self,
-        path: PlannedPath,
-        wind: VortexWindNed,
-        s: Setup,
-        pilot: PathPilot,
-        afc: Any,
-        working_psig: float,
-        o: JsbsimSurveyOptions,
+        self, tracker: PathTracker, agent: int, wind: VortexWindNed, craft: SurveyAircraft
     ) -> None:
-        wp = path.waypoint_array
-        self.tracker = PathTracker(wp[:, 0], wp[:, 1], bank_limit_rad=o.bank_limit_rad)
-        self.agent = path.agent
+        s = craft.setup
+        self.tracker = tracker
+        self.agent = agent
         self.wind = wind
         self.frame = s.frame
-        self.pilot = pilot
-        self.afc = afc
-        self.working_psig = working_psig
-        self.options = o
+        self.pilot = craft.pilot
+        self.afc = craft.afc
+        self.working_psig = craft.working_psig
+        self.options = craft.options
         self.get_gust_r = s.bound.node("gust_r").get_double_value if s.bound.has("gusts") else None
         self.rows: list[tuple[float, ...]] = []
         self.status, self.cause = "completed", ""
         self._saturated_since: float | None = None
         self._saturated_cross_m = 0.0
 
+    def guide(
+        self, north: float, east: float, v_north: float, v_east: float, airspeed: float
+    ) -> GuidanceOutput:
+        """Cross-track error and progress along the path at this sample."""
+        return self.tracker.update(north, east, v_north, v_east, airspeed)
+
     def observe(self, t: float, x: Sequence[float]) -> str | None:
         """Sample, then say why the flight ends (None: fly on)."""
         north, east = self.frame.to_north_east(x[I_LAT], x[I_LON])
         vn, ve, vd = x[I_VN] * FT_TO_M, x[I_VE] * FT_TO_M, x[I_VD] * FT_TO_M
         va = x[I_VT] * FT_TO_M
-        g = self.tracker.update(north, east, vn, ve, va)
+        g = self.guide(north, east, vn, ve, va)
         afc = self.afc
         tank = (afc.p_tank_pa - afc.p1_pa) * PA_TO_PSI if afc is not None else math.nan
         gust_r = self.get_gust_r() if self.get_gust_r is not None else 0.0
@@ -327,15 +392,16 @@ class _Monitor:
                 gust_r,
             )
         )
-        if g.done:
+        open_ended = self.open_ended
+        if g.done and not open_ended:
             return "the end of the path was reached"
         o = self.options
         failed = flight_check(
             t=t,
             ground_speed_mps=math.hypot(vn, ve),
-            cross_track_m=g.cross_track_m,
+            cross_track_m=0.0 if open_ended else g.cross_track_m,
             along_m=g.along_m,
-            length_m=self.tracker.length_m,
+            length_m=math.inf if open_ended else self.tracker.length_m,
             wind_mps=self.wind.speed(north, east, t),
             distance_m=self.wind.distance_m(north, east, t),
             airspeed_mps=o.airspeed_mps,
@@ -365,7 +431,23 @@ class _Monitor:
 
     def track(self, status: str, cause: str, info: dict[str, Any]) -> FlownTrack:
         """The flown track of the samples so far."""
-        data = np.array(self.rows, dtype=float).reshape(-1, 17)
+        states, xt, extra = self.sampled()
+        tank = extra["tank_psig"] if self.afc is not None else None
+        return FlownTrack(
+            agent=self.agent,
+            status=status,
+            cause=cause,
+            states=states,
+            cross_track_m=xt,
+            quality=PathQuality.of(xt, states, self.options.bank_limit_rad, tank),
+            extra=extra,
+            info=info,
+        )
+
+    def sampled(self, start: int = 0) -> tuple[FlightStates, np.ndarray, dict[str, np.ndarray]]:
+        """The samples from index ``start`` on: states, cross-track errors [m] and the
+        extra signals (``tank_psig``, ``roll_output``, ``gust_r_rad_s``)."""
+        data = np.array(self.rows[start:], dtype=float).reshape(-1, 17)
         states = FlightStates(
             t=data[:, 0],
             north=data[:, 1],
@@ -381,19 +463,9 @@ class _Monitor:
             v_east=data[:, 11],
             v_down=data[:, 12],
         )
-        xt = data[:, 13]
-        tank = data[:, 14] if self.afc is not None else None
-        return FlownTrack(
-            agent=self.agent,
-            status=status,
-            cause=cause,
-            states=states,
-            cross_track_m=xt,
-            quality=PathQuality.of(xt, states, self.options.bank_limit_rad, tank),
-            extra={
-                "tank_psig": data[:, 14],
-                "roll_output": data[:, 15],
-                "gust_r_rad_s": data[:, 16],
-            },
-            info=info,
-        )
+        extra = {
+            "tank_psig": data[:, 14],
+            "roll_output": data[:, 15],
+            "gust_r_rad_s": data[:, 16],
+        }
+        return states, data[:, 13], extra

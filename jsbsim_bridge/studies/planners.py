@@ -10,8 +10,10 @@ with 0.5 m/s noise) -- flown from the same start into the orbit.
 Cases: field (isolated, embedded) x start distance (1, 2.5, 5 km, south of the vortex)
 x measurement (``ideal``: noise-free, one seed -- every seed gives the same run;
 ``noisy``: 0.5 m/s white noise per component, seeds 1 to :data:`NOISY_SEEDS`), the
-kinematic mode, one aircraft, a 20 km flight-distance budget. One run spec each, on the
-shared runner (parallel, progress, resumable).
+kinematic mode, one aircraft, a 20 km flight-distance budget; and a JSBSim subset
+(every variant x both fields x :data:`JSBSIM_STARTS_M` x :data:`JSBSIM_CASES`), each run
+beside its kinematic twin (the same specification in the kinematic mode). One run spec
+each, on the shared runner (parallel, progress, resumable).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +37,14 @@ NOISY_SEEDS = 3
 
 NOISE_MPS = 0.5
 """Noise of the noisy runs [m/s]: the noise of the reference Cramer-Rao figures."""
+
+JSBSIM_STARTS_M = (2500.0,)
+"""Start distances flown by the JSBSim airframe too [m]: the middle one, where every
+planner needs both the approach and the survey round the core."""
+
+JSBSIM_CASES = (("noisy", 1),)
+"""(measurement, seed) of the JSBSim subset: the noisy first seed (noise-free fits are
+exact in either mode after the first kilometre or so: the comparison would be void)."""
 
 BASELINE = ("loiter-offset", 500.0)
 """The predetermined baseline: path and stand-off [m]."""
@@ -91,11 +101,16 @@ class PlannerRunSpec:
 
     @property
     def run_id(self) -> str:
-        """Directory name of the run."""
+        """Directory name of the run (a JSBSim run ends in ``_jsbsim``)."""
+        tail = "" if self.mode == "kinematic" else f"_{self.mode}"
         return (
             f"{self.field}_{self.variant.label}_{self.measurement}_s{self.seed}_"
-            f"{self.start_distance_m:05.0f}m"
+            f"{self.start_distance_m:05.0f}m{tail}"
         )
+
+    def twin(self) -> PlannerRunSpec:
+        """The same run in the kinematic mode."""
+        return replace(self, mode="kinematic")
 
     def config(self) -> Any:
         """The closed-loop survey configuration of this run."""
@@ -124,23 +139,37 @@ def planner_study_specs(
     starts: tuple[float, ...] = START_DISTANCES_M,
     variants: tuple[Variant, ...] = VARIANTS,
     seeds: int = NOISY_SEEDS,
+    jsbsim: bool = True,
 ) -> list[PlannerRunSpec]:
-    """Every field x start x measurement (and seed) x variant."""
+    """Every field x start x measurement (and seed) x variant in the kinematic mode, then
+    (with ``jsbsim``) the JSBSim subset of those within the given sets."""
     cases = [("ideal", 1)] + [("noisy", s) for s in range(1, seeds + 1)]
-    return [
-        PlannerRunSpec(
-            field=f,
-            planner=v.planner,
-            heading_limit_deg=v.heading_limit_deg,
-            start_distance_m=d,
-            measurement=m,
-            seed=seed,
+
+    def specs(mode: str, starts: tuple[float, ...], cases: list[tuple[str, int]]) -> list[Any]:
+        return [
+            PlannerRunSpec(
+                field=f,
+                planner=v.planner,
+                heading_limit_deg=v.heading_limit_deg,
+                start_distance_m=d,
+                measurement=m,
+                seed=seed,
+                mode=mode,
+            )
+            for f in fields
+            for d in starts
+            for m, seed in cases
+            for v in variants
+        ]
+
+    out = specs("kinematic", starts, cases)
+    if jsbsim:
+        out += specs(
+            "jsbsim",
+            tuple(d for d in JSBSIM_STARTS_M if d in starts),
+            [c for c in JSBSIM_CASES if c in cases],
         )
-        for f in fields
-        for d in starts
-        for m, seed in cases
-        for v in variants
-    ]
+    return out
 
 
 REPORT_FILES = (
@@ -150,6 +179,7 @@ REPORT_FILES = (
     "error_vs_distance_noisy.png",
     "paths_isolated.png",
     "paths_embedded.png",
+    "jsbsim_vs_kinematic.png",
 )
 """The files of the study's report (rewritten whenever the study ends)."""
 

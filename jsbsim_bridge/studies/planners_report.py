@@ -22,7 +22,7 @@ from jsbsim_bridge.studies.planners import (
     PlannerRunSpec,
 )
 from jsbsim_bridge.studies.runner import StudyResult
-from jsbsim_bridge.studies.survey_report import _text
+from jsbsim_bridge.studies.survey_report import _text, twin_scatter
 from systems.survey.planning.information import QUANTITIES, global_maxima, sensitivities
 from systems.wind import reference_vortex
 
@@ -32,6 +32,7 @@ MEASUREMENTS = ("ideal", "noisy")
 
 SUMMARY_COLUMNS = (
     "run_id",
+    "mode",
     "status",
     "end",
     "field",
@@ -52,7 +53,9 @@ SUMMARY_COLUMNS = (
     "mean_decision_ms",
     "closest_approach_m",
     "max_cross_track_m",
+    "p90_cross_track_m",
     "min_ground_speed_mps",
+    "min_tank_psig",
     "cause",
 )
 """Columns of ``summary.csv`` (errors signed, the centre in % of the true Rc)."""
@@ -80,6 +83,8 @@ def _flat(spec: PlannerRunSpec, s: Mapping[str, Any]) -> dict[str, Any]:
     vals = [abs(v) for v in err.values() if v is not None]
     row: dict[str, Any] = {
         "run_id": spec.run_id,
+        "mode": spec.mode,
+        "twin": spec.twin().run_id,
         "status": s.get("status"),
         "end": s.get("end"),
         "field": spec.field,
@@ -99,7 +104,9 @@ def _flat(spec: PlannerRunSpec, s: Mapping[str, Any]) -> dict[str, Any]:
         "mean_decision_ms": s.get("mean_decision_ms"),
         "closest_approach_m": s.get("standoff_m"),
         "max_cross_track_m": s.get("max_cross_track_m"),
+        "p90_cross_track_m": s.get("p90_cross_track_m"),
         "min_ground_speed_mps": s.get("min_ground_speed_mps"),
+        "min_tank_psig": s.get("min_tank_psig"),
         "cause": s.get("cause"),
         "history": s.get("error_history") or [],
     }
@@ -123,13 +130,19 @@ def write_report(
     out: Path, specs: Sequence[PlannerRunSpec], result: StudyResult
 ) -> dict[str, Path]:
     """Write summary.csv, the figures and report.md into ``out`` from the study's finished
-    runs; returns the figures."""
-    rows = [
+    runs; returns the figures.
+
+    The kinematic runs make the tables and figures; the JSBSim runs are set beside their
+    kinematic twins (:func:`_jsbsim_section`, ``jsbsim_vs_kinematic.png``)."""
+    every = [
         _flat(sp, r.summary)
         for sp, r in zip(specs, result.results, strict=True)
         if r.done and r.summary is not None
     ]
-    write_summary_csv(out / "summary.csv", rows)
+    write_summary_csv(out / "summary.csv", every)
+    rows = [r for r in every if r["mode"] == "kinematic"]
+    by_id = {r["run_id"]: r for r in every}
+    pairs = [(r, by_id.get(r["twin"])) for r in every if r["mode"] == "jsbsim"]
     figs: dict[str, Path] = {}
     for m in MEASUREMENTS:
         if any(r["measurement"] == m for r in rows):
@@ -137,7 +150,11 @@ def write_report(
     for f in STUDY_FIELDS:
         if any(r["field"] == f for r in rows):
             figs[f"paths_{f}"] = _fig_paths(out, rows, f)
-    _write_markdown(out, rows, figs, result)
+    if pairs:
+        figs["jsbsim"] = _fig_jsbsim(out, pairs)
+    else:
+        (out / "jsbsim_vs_kinematic.png").unlink(missing_ok=True)
+    _write_markdown(out, rows, figs, result, pairs)
     return figs
 
 
@@ -364,11 +381,106 @@ def _timing(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return [*lines, ""]
 
 
+Pair = tuple[Mapping[str, Any], Mapping[str, Any] | None]
+"""A JSBSim run's row and its kinematic twin's (None: the study did not fly it)."""
+
+
+def _jsbsim_section(pairs: Sequence[Pair]) -> list[str]:
+    """The JSBSim runs beside their kinematic twins: errors, distances, path quality."""
+
+    def cell(j: Mapping[str, Any], k: Mapping[str, Any] | None, key: str, km: bool = False) -> str:
+        def one(v: Any) -> str:
+            if v is None or (isinstance(v, float) and not math.isfinite(v)):
+                return "-"
+            return f"{v / 1000:.2f}" if km else _fmt(v)
+
+        return f"{one(k.get(key)) if k else '-'} / {one(j.get(key))}"
+
+    lines = [
+        "## JSBSim beside the kinematic twin",
+        "",
+        "The same planner, case and seed flown by the AFC airframe in JSBSim (trimmed at",
+        "45 m/s at the start, the path pilot along every route, the AFC roll channel's",
+        "pneumatics in lockstep, the vortex's wind and rotation injected) and by the",
+        "kinematic point mass. Each cell: kinematic / JSBSim. Errors in % (final estimate),",
+        "distances in km, cross-track errors in m, ground speed in m/s, tank in psig.",
+        "",
+        "| field | start [km] | variant | measurement | status (kin / JSBSim) | end | "
+        "largest error [%] | \\|Vmax error\\| [%] | within 1 % after [km] | flown [km] | "
+        "closest approach [m] | p90 cross-track [m] | min ground speed | min tank |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for j, k in pairs:
+        status = f"{k['status'] if k else '-'} / {j['status']}"
+        end = f"{k['end'] if k else '-'} / {j['end']}"
+        lines.append(
+            f"| {j['field']} | {j['start_distance_m'] / 1000:g} | {j['variant']} | "
+            f"{j['measurement']} s{j['seed']} | {status} | {end} | "
+            f"{cell(j, k, 'max_abs_error_pct')} | {cell(j, k, 'error_pct_vmax')} | "
+            f"{cell(j, k, 'distance_to_1pct_m', km=True)} | "
+            f"{cell(j, k, 'flight_distance_m', km=True)} | "
+            f"{cell(j, k, 'closest_approach_m')} | {cell(j, k, 'p90_cross_track_m')} | "
+            f"{cell(j, k, 'min_ground_speed_mps')} | {_fmt(j.get('min_tank_psig'))} |"
+        )
+    return [*lines, ""]
+
+
+def _fig_jsbsim(out: Path, pairs: Sequence[Pair]) -> Path:
+    """The largest final error and the distance flown of each JSBSim run against its
+    twin, and the tracks of both modes in the isolated field."""
+    fig, axes = plt.subplots(1, 3, figsize=(17, 5.5))
+    labels = [v.label for v in VARIANTS]
+    for ax, key, title in (
+        (axes[0], "max_abs_error_pct", "largest final |error| [%]"),
+        (axes[1], "flight_distance_m", "distance flown [m]"),
+    ):
+        twin_scatter(ax, pairs, key, title, lambda j: f"C{labels.index(j['variant'])}", ms=7)
+    for lab in dict.fromkeys(j["variant"] for j, _ in pairs):
+        axes[0].plot([], [], "o", color=f"C{labels.index(lab)}", label=lab)
+    axes[0].plot([], [], "ko", mfc="none", label="isolated (o), embedded (s)")
+    axes[0].legend(fontsize=7)
+    ax = axes[2]
+    circle = np.linspace(0.0, 2.0 * math.pi, 200)
+    ax.plot(265.0 * np.sin(circle), 265.0 * np.cos(circle), "k-", lw=0.6, label="core (Rc)")
+    half = 0.0
+    for j, k in pairs:
+        if j["field"] != "isolated":
+            continue
+        colour = f"C{labels.index(j['variant'])}"
+        half = max(half, 1.15 * j["start_distance_m"])
+        for row, style, mode in ((k, ":", "kinematic"), (j, "-", "JSBSim")):
+            hist = out / "runs" / row["run_id"] / "history.csv" if row else None
+            if hist is not None and hist.is_file():
+                h = read_history_csv(hist)
+                label = f"{j['variant']} ({mode})" if mode == "JSBSim" else None
+                ax.plot(h["east_m"], h["north_m"], style, color=colour, lw=1.0, label=label)
+    ax.plot(0, 0, "kx")
+    half = max(half, 1000.0)
+    ax.set(
+        title="isolated field: JSBSim (solid) and kinematic (dotted) tracks",
+        xlabel="east [m]",
+        ylabel="north [m]",
+        xlim=(-half, half),
+        ylim=(-half, half),
+    )
+    ax.set_aspect("equal")
+    ax.legend(fontsize=6, loc="upper right")
+    fig.suptitle("JSBSim AFC airframe against the kinematic point mass (same planners and cases)")
+    fig.tight_layout()
+    path = out / "jsbsim_vs_kinematic.png"
+    save(fig, path)
+    return path
+
+
 def _write_markdown(
-    out: Path, rows: Sequence[Mapping[str, Any]], figs: Mapping[str, Path], result: StudyResult
+    out: Path,
+    rows: Sequence[Mapping[str, Any]],
+    figs: Mapping[str, Path],
+    result: StudyResult,
+    pairs: Sequence[Pair] = (),
 ) -> None:
     statuses: dict[str, int] = {}
-    for r in rows:
+    for r in [*rows, *(j for j, _ in pairs)]:
         statuses[str(r["status"])] = statuses.get(str(r["status"]), 0) + 1
     lines = [
         "# Planners study",
@@ -387,7 +499,9 @@ def _write_markdown(
         "from which every later estimate kept every parameter within 5 % (median of the seeds",
         "that got there, their count in brackets when not all did). A planner that holds",
         "(inverted: the interchange excluded; fisher: the predicted bound below 0.5 %) ends",
-        "its flight early: 'flown' is its distance.",
+        "its flight early: 'flown' is its distance. A JSBSim subset (the AFC airframe)",
+        "flies some cases again: it is set beside its kinematic twins at the end, the",
+        "tables and error curves are the kinematic runs'.",
         "",
         "Statuses: " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) + ".",
         "",
@@ -398,11 +512,14 @@ def _write_markdown(
             if any(r["field"] == f and r["measurement"] == m for r in rows):
                 lines += _table(rows, f, m)
     lines += _timing(rows)
+    if pairs:
+        lines += _jsbsim_section(pairs)
     titles = {
         "error_ideal": "Error against distance flown, noise-free",
         "error_noisy": f"Error against distance flown, {NOISE_MPS:g} m/s noise",
         "paths_isolated": "Tracks over the sensitivity maps, isolated field",
         "paths_embedded": "Tracks over the sensitivity maps, embedded field",
+        "jsbsim": "JSBSim against the kinematic twin",
     }
     lines += ["## Figures", ""]
     for key, path in figs.items():

@@ -375,6 +375,36 @@ def _jsbsim_section(
     return [*lines, ""]
 
 
+Twin = tuple[Mapping[str, Any], Mapping[str, Any] | None]
+"""A JSBSim run's summary row and its kinematic twin's (None: not run)."""
+
+
+def twin_scatter(
+    ax: Any,
+    pairs: Sequence[Twin],
+    key: str,
+    title: str,
+    colour: Any,
+    **style: Any,
+) -> None:
+    """Each JSBSim run's ``key`` against its kinematic twin's on log axes (magnitudes,
+    at least 1e-3), the line of equality, the field as the marker (isolated o, embedded
+    s) and ``colour(row)`` as the colour; runs without both values are left out."""
+    lo, hi = math.inf, 0.0
+    for j, k in pairs:
+        a = None if k is None else k.get(key)
+        b = j.get(key)
+        if not isinstance(a, int | float) or not isinstance(b, int | float):
+            continue
+        a, b = max(abs(a), 1e-3), max(abs(b), 1e-3)
+        lo, hi = min(lo, a, b), max(hi, a, b)
+        ax.loglog(a, b, "o" if j["field"] == "isolated" else "s", color=colour(j), **style)
+    if hi > 0.0:
+        ax.loglog([lo, hi], [lo, hi], "k--", lw=0.8)
+    ax.set(title=title, xlabel="kinematic", ylabel="JSBSim")
+    ax.grid(alpha=0.3, which="both")
+
+
 def _fig_jsbsim(
     out: Path, pairs: Sequence[tuple[Mapping[str, Any], Mapping[str, Any] | None]]
 ) -> Path:
@@ -386,21 +416,15 @@ def _fig_jsbsim(
         (axes[0], "error_pct_vmax", "|Vmax error| [%]"),
         (axes[1], "p90_cross_track_m", "90th-percentile cross-track error [m]"),
     ):
-        lo, hi = math.inf, 0.0
-        for j, k in pairs:
-            a = None if k is None else k.get(key)
-            b = j.get(key)
-            if not isinstance(a, int | float) or not isinstance(b, int | float):
-                continue
-            a, b = max(abs(a), 1e-3), max(abs(b), 1e-3)
-            lo, hi = min(lo, a, b), max(hi, a, b)
-            colour = f"C{labels.index(j['path']) if j['path'] in labels else 0}"
-            marker = "o" if j["field"] == "isolated" else "s"
-            ax.loglog(a, b, marker, color=colour, ms=6, alpha=0.8)
-        if hi > 0.0:
-            ax.loglog([lo, hi], [lo, hi], "k--", lw=0.8)
-        ax.set(title=title, xlabel="kinematic", ylabel="JSBSim")
-        ax.grid(alpha=0.3, which="both")
+        twin_scatter(
+            ax,
+            pairs,
+            key,
+            title,
+            lambda j: f"C{labels.index(j['path']) if j['path'] in labels else 0}",
+            ms=6,
+            alpha=0.8,
+        )
     for lab in dict.fromkeys(j["path"] for j, _ in pairs):
         axes[0].plot([], [], "o", color=f"C{labels.index(lab) if lab in labels else 0}", label=lab)
     axes[0].plot([], [], "ko", mfc="none", label="isolated (o), embedded (s)")

@@ -38,7 +38,7 @@ foresee) counts as failed, with the error as its message; the loop never stops o
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -90,6 +90,9 @@ class FlownLeg:
     status, cause
         ``completed`` while the aircraft flies on; otherwise a flight status (see
         :mod:`systems.survey.track`) and why.
+    extra
+        Further signals sampled with the states, one value per sample, by name with units
+        (the JSBSim flyer's ``tank_psig``, ``roll_output``, ``gust_r_rad_s``).
     """
 
     agent: int
@@ -97,6 +100,7 @@ class FlownLeg:
     cross_track_m: FloatArray
     status: str = "completed"
     cause: str = ""
+    extra: Mapping[str, FloatArray] = field(default_factory=dict)
 
 
 class Flyer(Protocol):
@@ -312,6 +316,7 @@ def _select(leg: FlownLeg, keep: NDArray[np.bool_]) -> FlownLeg:
         cross_track_m=leg.cross_track_m[keep],
         status=leg.status,
         cause=leg.cause,
+        extra={k: np.asarray(v)[keep] for k, v in leg.extra.items()},
     )
 
 

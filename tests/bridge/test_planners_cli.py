@@ -104,7 +104,8 @@ def test_a_planned_survey_text_report():
         (("--start-distance", "0"), ("start distance",)),
         (("--crb-target", "0"), ("Cramer-Rao target",)),
         (("--agents", "5"), ("1 to 4",)),
-        (("--mode", "jsbsim"), ("not yet available",)),
+        (("--aircraft", "c172x"), ("--aircraft and --root need --mode jsbsim",)),
+        (("--no-rotation",), ("--no-rotation needs", "--mode jsbsim")),
         (("--out", "/proc/no/such"), ("cannot write",)),
     ],
 )
@@ -126,25 +127,35 @@ def test_the_planners_study_runs_resumes_and_reports(tmp_path):
     from jsbsim_bridge.studies.planners import VARIANTS, planner_study_specs, run_planner_study
 
     specs = planner_study_specs(
-        fields=("isolated",), starts=(1500.0,), variants=(VARIANTS[0], VARIANTS[5]), seeds=1
+        fields=("isolated",), starts=(2500.0,), variants=(VARIANTS[0], VARIANTS[5]), seeds=1
     )
-    assert len(specs) == 4 and len({s.run_id for s in specs}) == 4
+    # 2 variants x (ideal + 1 noisy seed) kinematic, and the 2 variants' noisy seed 1 in JSBSim
+    assert len(specs) == 6 and len({s.run_id for s in specs}) == 6
+    jsb = [s for s in specs if s.mode == "jsbsim"]
+    assert [s.twin() in specs for s in jsb] == [True, True]
+    assert all(s.run_id.endswith("_jsbsim") for s in jsb)
     out = tmp_path / "study"
     first = run_planner_study(out, jobs=1, specs=specs)
-    assert first.count("finished") == 4 and not first.missing
+    assert first.count("finished") == 6 and not first.missing
     again = run_planner_study(out, jobs=1, specs=specs)
-    assert again.count("kept") == 4
+    assert again.count("kept") == 6
     report = (out / "report.md").read_text()
-    assert "## isolated field, noisy measurement" in report and "| 1.5 | fisher |" in report
-    assert "All 4 runs finished." in report
+    assert "## isolated field, noisy measurement" in report and "| 2.5 | fisher |" in report
+    assert "All 6 runs finished." in report
+    assert "## JSBSim beside the kinematic twin" in report
+    assert "| isolated | 2.5 | fisher | noisy s1 | completed / completed |" in report
     rows = (out / "summary.csv").read_text().splitlines()
-    assert len(rows) == 5 and rows[0].startswith("run_id,status,end")
+    assert len(rows) == 7 and rows[0].startswith("run_id,mode,status,end")
+    assert sum(",jsbsim," in r for r in rows) == 2
     for name in (
         "error_vs_distance_ideal.png",
         "error_vs_distance_noisy.png",
         "paths_isolated.png",
+        "jsbsim_vs_kinematic.png",
     ):
         assert (out / name).stat().st_size > 10_000
+    summary = json.loads((out / "runs" / jsb[1].run_id / "summary.json").read_text())
+    assert (summary["mode"], summary["aircraft"]) == ("jsbsim", "afcuas")
 
 
 def test_the_study_command_refuses_a_folder_with_other_files(tmp_path):
@@ -157,8 +168,11 @@ def test_the_full_study_spec_list():
     from jsbsim_bridge.studies.planners import planner_study_specs
 
     specs = planner_study_specs()
-    # 2 fields x 3 starts x (1 ideal + 3 noisy seeds) x 7 variants
-    assert len(specs) == 2 * 3 * 4 * 7
+    # 2 fields x 3 starts x (1 ideal + 3 noisy seeds) x 7 variants, and in JSBSim too
+    # 2 fields x the 2.5 km start x noisy seed 1 x 7 variants
+    assert len(specs) == 2 * 3 * 4 * 7 + 2 * 7
+    jsb = [s for s in specs if s.mode == "jsbsim"]
+    assert {(s.start_distance_m, s.measurement, s.seed) for s in jsb} == {(2500.0, "noisy", 1)}
     labels = {s.variant.label for s in specs}
     assert labels == {
         "inverted",

@@ -80,7 +80,7 @@ def test_survey_text_report_and_a_failed_flight_exit_status():
         (("--mode", "jsbsim", "--root", "/no/such/root"), ("/no/such/root", "does not exist")),
         (("--aircraft", "c172x", "--root", "jsbsim"), ("kinematic", "--mode jsbsim")),
         (("--no-rotation",), ("--no-rotation needs --mode jsbsim",)),
-        (("--path", "fisher", "--aircraft", "c172x"), ("--aircraft", "planner fisher")),
+        (("--path", "fisher", "--aircraft", "c172x"), ("--aircraft", "need --mode jsbsim")),
         (("--mode", "jsbsim", "--standoff", "-1"), ("stand-off",)),
         (("--noise", "-1"), ("noise",)),
         (("--out", "/proc/no/such"), ("cannot write",)),
