@@ -1,12 +1,17 @@
 """``afcsim serve``: the live flight served over MAVLink. The one place where the bridge
 and gcs meet: it converts the bridge's state to the endpoint's snapshot and the
-endpoint's missions to the autopilot's waypoints."""
+endpoint's missions to the autopilot's waypoints.
+
+``--path`` is a survey path (a planner replanning from every estimate, or a predetermined
+path flown from the start), served live by the closed survey loop
+(:class:`jsbsim_bridge.flights.survey_closed_served.LiveSurvey`), or a built-in plan in
+still air (``square``, ``loiter``: the autopilot's waypoint guidance, no vortex)."""
 
 from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -14,8 +19,21 @@ from jsbsim_bridge.cli.options import (
     EXIT_INTERRUPTED,
     aircraft_options,
     number,
+    refuse,
 )
+from jsbsim_bridge.cli.planners import PLANNER_PATHS, add_planner_options, closed_config
+from jsbsim_bridge.cli.survey import VORTEX_DEFAULTS, add_vortex_options
 from jsbsim_bridge.errors import AfcsimError
+
+PREDETERMINED_PATHS = ("loiter-radius", "loiter-offset", "slalom", "multi-slalom")
+"""The survey's predetermined paths ``afcsim serve`` flies (the first aircraft's path)."""
+
+BUILTIN_PLANS = ("square", "loiter")
+"""The built-in plans flown in still air (:data:`jsbsim_bridge.flights.served.BUILTIN_PATHS`)."""
+
+SERVED_PATHS = (*PLANNER_PATHS, *PREDETERMINED_PATHS, *BUILTIN_PLANS)
+
+DEFAULT_PATH = "fisher"
 
 # --- afcsim serve: the live flight served over MAVLink (the CLI wires bridge and gcs) ------
 
@@ -114,17 +132,38 @@ class _ServeLink:
 class _StateFeed:
     """Observer of the lockstep loop: the JSBSim state (JSBSim units) as the endpoint's
     SI snapshot. The airspeed sent is the equivalent airspeed sqrt(2 qbar / rho0) (what an
-    airspeed indicator reads, rho0 = 1.225 kg/m3, ISA sea level); the wind is the one the
-    loop injects at the aircraft, exact (variance 0)."""
+    airspeed indicator reads, rho0 = 1.225 kg/m3, ISA sea level). The wind is the measured
+    one with its measurement's variance (``wind``: the live survey's latest sample, NaN
+    before the first), or without a measurement model (the built-in plans in still air)
+    the wind the loop injects, exact (variance 0)."""
 
     RHO0_KG_M3 = 1.225
 
-    def __init__(self, endpoint: Any, bound: Any, home: Any, period_s: float) -> None:
+    def __init__(
+        self,
+        endpoint: Any,
+        bound: Any,
+        home: Any,
+        period_s: float,
+        wind: Callable[[], Any] | None = None,
+    ) -> None:
         self.endpoint, self.home, self.period_s = endpoint, home, period_s
         self._throttle = bound.node("throttle").get_double_value
         self._wind = tuple(
             bound.node(k).get_double_value for k in ("wind_north", "wind_east", "wind_down")
         )
+        self._measured = wind
+
+    def _wind_now(self) -> tuple[float, float, float, float, float]:
+        from jsbsim_bridge.sim.units import FT_TO_M
+
+        if self._measured is None:
+            wn, we, wd = (g() * FT_TO_M for g in self._wind)
+            return wn, we, wd, 0.0, 0.0
+        w = self._measured()
+        if w is None:
+            return (math.nan,) * 5
+        return w.north_mps, w.east_mps, w.down_mps, w.var_horiz_m2s2, w.var_vert_m2s2
 
     def observe(self, t: float, x: Sequence[float]) -> None:
         from gcs import VehicleState
@@ -132,7 +171,7 @@ class _StateFeed:
         from jsbsim_bridge.sim.units import FT_TO_M, PSF_TO_PA
 
         alt = x[ls.I_H] * FT_TO_M
-        wn, we, wd = (g() * FT_TO_M for g in self._wind)
+        wn, we, wd, var_h, var_v = self._wind_now()
         self.endpoint.update(
             VehicleState(
                 time_s=t,
@@ -154,8 +193,8 @@ class _StateFeed:
                 wind_north_mps=wn,
                 wind_east_mps=we,
                 wind_down_mps=wd,
-                wind_var_horiz_m2s2=0.0,
-                wind_var_vert_m2s2=0.0,
+                wind_var_horiz_m2s2=var_h,
+                wind_var_vert_m2s2=var_v,
             )
         )
 
@@ -175,47 +214,31 @@ def _parse_rates(pairs: Sequence[str]) -> dict[str, float]:
     return rates
 
 
-def serve_session(
+def open_endpoint(
     setup: Any,
     *,
     urls: Sequence[str],
-    speed: float,
-    path: str = "square",
     rates_hz: dict[str, float] | None = None,
     signing_key: bytes | None = None,
     allow_unsigned_telemetry: bool = False,
     tlog: Path | None = None,
     waypoints: Path | None = None,
-    source: Any = None,
-) -> tuple[Any, Any, Any]:
-    """Wire a served flight of ``setup`` to a MAVLink endpoint: (flight, endpoint, link).
-
-    The endpoint is started; the caller runs ``flight.run(...)`` and closes the endpoint.
-    ``source`` (a plan source) replaces the built-in ``path``.
+) -> tuple[Any, Any]:
+    """The MAVLink endpoint (not yet started) for the aircraft of ``setup``, home at its
+    start on the ground, and its ground link: (endpoint, link).
 
     Raises
     ------
     AfcsimError
-        An unknown path, a malformed URL, an address that cannot be bound, an unwritable
-        tlog or waypoint file.
+        A malformed URL, an address that cannot be bound, an unwritable tlog.
     """
     from gcs import Endpoint, EndpointError, Home
-    from jsbsim_bridge.flights.served import (
-        BUILTIN_PATHS,
-        FixedPlan,
-        ServedFlight,
-        cruise_altitude_m,
-    )
     from jsbsim_bridge.sim.units import FT_TO_M
 
-    if source is None:
-        if path not in BUILTIN_PATHS:
-            raise AfcsimError(f"unknown path {path!r}; available: {', '.join(BUILTIN_PATHS)}")
-        source = FixedPlan(plan=BUILTIN_PATHS[path](cruise_altitude_m(setup)))
     b = setup.bound
     home = Home(
-        lat_deg=setup.frame.lat0_deg,
-        lon_deg=setup.frame.lon0_deg,
+        lat_deg=math.degrees(b.get("lat")),
+        lon_deg=math.degrees(b.get("lon")),
         alt_msl_m=(b.get("h_sl") - b.get("h_agl")) * FT_TO_M,
     )
     try:
@@ -229,17 +252,67 @@ def serve_session(
         )
     except EndpointError as exc:
         raise AfcsimError(str(exc)) from None
+    return endpoint, _ServeLink(endpoint, setup.frame, home, waypoints)
+
+
+def state_feed(
+    endpoint: Any, setup: Any, *, speed: float, wind: Callable[[], Any] | None = None
+) -> _StateFeed:
+    """The observer that hands the endpoint the state, twice the fastest stream's rate in
+    simulated time (every message sent is fresh)."""
+    fastest = max(endpoint.rates_hz.values())
+    dt = setup.fdm.get_delta_t()
+    period = max(dt, speed / (2.0 * fastest)) if math.isfinite(speed) else dt
+    return _StateFeed(endpoint, setup.bound, endpoint.home, period_s=period, wind=wind)
+
+
+def serve_session(
+    setup: Any,
+    *,
+    urls: Sequence[str],
+    speed: float,
+    path: str = "square",
+    rates_hz: dict[str, float] | None = None,
+    signing_key: bytes | None = None,
+    allow_unsigned_telemetry: bool = False,
+    tlog: Path | None = None,
+    waypoints: Path | None = None,
+    source: Any = None,
+) -> tuple[Any, Any, Any]:
+    """Wire a served flight of ``setup`` flying a built-in plan in still air to a MAVLink
+    endpoint: (flight, endpoint, link).
+
+    The endpoint is started; the caller runs ``flight.run(...)`` and closes the endpoint.
+    ``source`` (a plan source) replaces the built-in ``path``.
+
+    Raises
+    ------
+    AfcsimError
+        An unknown path, a malformed URL, an address that cannot be bound, an unwritable
+        tlog or waypoint file.
+    """
+    from jsbsim_bridge.flights.served import (
+        BUILTIN_PATHS,
+        FixedPlan,
+        ServedFlight,
+        cruise_altitude_m,
+    )
+
+    if source is None:
+        if path not in BUILTIN_PATHS:
+            raise AfcsimError(f"unknown path {path!r}; available: {', '.join(BUILTIN_PATHS)}")
+        source = FixedPlan(plan=BUILTIN_PATHS[path](cruise_altitude_m(setup)))
+    endpoint, link = open_endpoint(
+        setup,
+        urls=urls,
+        rates_hz=rates_hz,
+        signing_key=signing_key,
+        allow_unsigned_telemetry=allow_unsigned_telemetry,
+        tlog=tlog,
+        waypoints=waypoints,
+    )
     try:
-        link = _ServeLink(endpoint, setup.frame, home, waypoints)
-        fastest = max(endpoint.rates_hz.values())
-        dt = setup.fdm.get_delta_t()
-        # Twice the fastest stream's rate, in simulated time: every message sent is fresh.
-        feed = _StateFeed(
-            endpoint,
-            b,
-            home,
-            period_s=max(dt, speed / (2.0 * fastest)) if math.isfinite(speed) else dt,
-        )
+        feed = state_feed(endpoint, setup, speed=speed)
         flight = ServedFlight(setup=setup, source=source, link=link, speed=speed, observers=(feed,))
     except BaseException:
         endpoint.close()
@@ -248,10 +321,72 @@ def serve_session(
     return flight, endpoint, link
 
 
+def survey_session(
+    config: Any, *, speed: float, plan_agents: int | None = None, **links: Any
+) -> tuple[Any, Any, Any, Any]:
+    """Wire a live survey of ``config`` (a ``ClosedSurveyConfig``) to a MAVLink endpoint:
+    (survey, endpoint, link, feed). ``links``: :func:`open_endpoint`'s keywords.
+
+    The endpoint is started and ``--waypoints`` written; the caller runs
+    ``survey.run(link=link, speed=speed, observers=(feed,), ...)`` and closes the
+    endpoint.
+
+    Raises
+    ------
+    AfcsimError
+        A configuration the survey refuses, a malformed URL, an address that cannot be
+        bound, an unwritable tlog or waypoint file.
+    """
+    from jsbsim_bridge.flights.survey_closed_served import LiveSurvey
+
+    try:
+        survey = LiveSurvey(config, plan_agents=plan_agents)
+    except ValueError as exc:
+        raise AfcsimError(str(exc)) from None
+    endpoint, link = open_endpoint(survey.setup, **links)
+    try:
+        feed = state_feed(endpoint, survey.setup, speed=speed, wind=survey.latest_wind)
+        endpoint.start()
+        link.write_waypoints()
+    except BaseException:
+        endpoint.close()
+        raise
+    return survey, endpoint, link, feed
+
+
+def _counters_line(endpoint: Any) -> str:
+    c = endpoint.counters
+    return (
+        f"{c['sent']} messages sent, {c['received']} received "
+        f"({c['malformed'] + c['unknown']} malformed or unknown, "
+        f"{c['refused_unsigned'] + c['refused_bad_signature']} refused unsigned)"
+    )
+
+
+_PLANNER_ONLY = {
+    "heading_limit": "--heading-limit",
+    "horizon": "--horizon",
+    "crb_target": "--crb-target",
+}
+_SURVEY_ONLY = {
+    **{d: "--" + d.replace("_", "-") for d in VORTEX_DEFAULTS},
+    "agents": "--agents",
+    "budget_m": "--budget-m",
+    "start_distance": "--start-distance",
+    "start_bearing": "--start-bearing",
+    **_PLANNER_ONLY,
+}
+"""The options of a survey path (refused with a built-in plan), by destination."""
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     """Fly the survey in scaled real time and serve it to ground stations over MAVLink."""
-    from jsbsim_bridge.sim.setup import setup_trimmed
-
+    if args.path not in SERVED_PATHS:
+        raise AfcsimError(
+            f"unknown path {args.path!r}; available: planners {', '.join(PLANNER_PATHS)}; "
+            f"predetermined {', '.join(PREDETERMINED_PATHS)}; in still air "
+            f"{', '.join(BUILTIN_PLANS)}"
+        )
     key = None
     if args.signing_key is not None:
         from gcs import EndpointError
@@ -273,6 +408,30 @@ def cmd_serve(args: argparse.Namespace) -> int:
             parse_url(u)
     except EndpointError as exc:
         raise AfcsimError(str(exc)) from None
+    links = {
+        "urls": urls,
+        "rates_hz": rates,
+        "signing_key": key,
+        "allow_unsigned_telemetry": args.allow_unsigned_telemetry,
+        "tlog": args.tlog,
+        "waypoints": args.waypoints,
+    }
+    if args.path in BUILTIN_PLANS:
+        refuse(args, _SURVEY_ONLY, f"--path {args.path} is a built-in plan flown in still air")
+        return _serve_builtin(args, links)
+    refuse(
+        args,
+        {"altitude_ft": "--altitude-ft", "throttle": "--throttle"},
+        "the survey flies at 3000 ft MSL and 45 m/s",
+    )
+    if args.path in PREDETERMINED_PATHS:
+        refuse(args, _PLANNER_ONLY, f"--path {args.path} is predetermined")
+    return _serve_survey(args, links)
+
+
+def _serve_builtin(args: argparse.Namespace, links: dict[str, Any]) -> int:
+    from jsbsim_bridge.sim.setup import setup_trimmed
+
     setup = setup_trimmed(
         aircraft=args.aircraft or "afcuas",
         root=args.root,
@@ -280,36 +439,92 @@ def cmd_serve(args: argparse.Namespace) -> int:
         throttle=0.75 if args.throttle is None else args.throttle,
         verbose=args.verbose,
     )
-    flight, endpoint, link = serve_session(
-        setup,
-        urls=urls,
-        speed=args.speed,
-        path=args.path,
-        rates_hz=rates,
-        signing_key=key,
-        allow_unsigned_telemetry=args.allow_unsigned_telemetry,
-        tlog=args.tlog,
-        waypoints=args.waypoints,
-    )
+    flight, endpoint, link = serve_session(setup, speed=args.speed, path=args.path, **links)
     try:
         link.write_waypoints()
-        where = ", ".join(urls)
-        length = "until Ctrl-C" if args.duration is None else f"for {args.duration:g} s"
-        print(f"afcsim: serving system 1 on {where} at {args.speed:g}x {length}", flush=True)
+        _announce(args, links["urls"])
         outcome = flight.run(args.duration)
     finally:
         endpoint.close()
-    c = endpoint.counters
     print(
         f"{outcome.status}: {outcome.end_time_s:.1f} s flown at {flight.achieved_speed:.1f}x, "
-        f"{c['sent']} messages sent, {c['received']} received "
-        f"({c['malformed'] + c['unknown']} malformed or unknown, "
-        f"{c['refused_unsigned'] + c['refused_bad_signature']} refused unsigned)"
+        f"{_counters_line(endpoint)}"
         + (f"; {outcome.cause}" if outcome.cause and outcome.status != "interrupted" else "")
     )
     if outcome.status == "interrupted":
         return EXIT_INTERRUPTED
     return 0 if outcome.status == "completed" else 1
+
+
+def _announce(args: argparse.Namespace, urls: Sequence[str]) -> None:
+    where = ", ".join(urls)
+    length = "until Ctrl-C" if args.duration is None else f"for {args.duration:g} s"
+    print(
+        f"afcsim: serving system 1 ({args.path}) on {where} at {args.speed:g}x {length}",
+        flush=True,
+    )
+
+
+def _serve_survey(args: argparse.Namespace, links: dict[str, Any]) -> int:
+    multi = args.path == "multi-slalom"
+    if not multi and args.agents not in (None, 1):
+        raise AfcsimError(
+            f"afcsim serve flies one vehicle: --agents {args.agents} applies only to "
+            "multi-slalom (2 to 4 lines, the first one served)"
+        )
+    for dest, value in VORTEX_DEFAULTS.items():
+        if getattr(args, dest) is None:
+            setattr(args, dest, value)
+    config = closed_config(args, mode="jsbsim")
+    survey, endpoint, link, feed = survey_session(
+        config, speed=args.speed, plan_agents=(args.agents or 2) if multi else None, **links
+    )
+    result = None
+    try:
+        _announce(args, links["urls"])
+        try:
+            result = survey.run(
+                link=link, speed=args.speed, duration_s=args.duration, observers=(feed,)
+            )
+        except KeyboardInterrupt:
+            pass
+    finally:
+        endpoint.close()
+    if result is None:
+        print(f"interrupted; {_counters_line(endpoint)}")
+        return EXIT_INTERRUPTED
+    print(
+        f"{result.status}: {result.flown_s:.1f} s flown at {result.achieved_speed:.1f}x, "
+        f"{_counters_line(endpoint)}"
+    )
+    print(_survey_line(survey, result))
+    return 0 if result.status == "completed" else 1
+
+
+def _survey_line(survey: Any, result: Any) -> str:
+    """What the live survey found: how it ended, the estimate in force and its errors."""
+    from jsbsim_bridge.flights.survey import PARAMETER_UNITS
+    from systems.survey.estimator import parameter_errors
+
+    how = {"duration": "the served duration ended"}.get(result.end, result.end)
+    line = (
+        f"survey {survey.planner.name}: {result.decisions} decisions, "
+        f"{result.distance_m / 1000:.2f} km, ended: {how}"
+    )
+    if result.cause and result.end != "duration":
+        line += f" ({result.cause})"
+    if result.theta is None:
+        return line + "; no estimate"
+    model = survey.model
+    truth = dict(zip(model.names, survey.truth.theta(model).tolist(), strict=True))
+    err = parameter_errors(model, result.theta, truth)
+    parts = []
+    for name, value in zip(model.names, result.theta, strict=True):
+        e = err.get(name)
+        unit = PARAMETER_UNITS[name]
+        shown = f"{math.degrees(value) if name == 'beta' else value:.{2 if unit == 'm/s' else 1}f}"
+        parts.append(f"{name} {shown} {unit}" + ("" if e is None else f" ({e:+.2g} %)"))
+    return line + "; estimate " + ", ".join(parts)
 
 
 def add_serve(sub: Any) -> None:
@@ -338,9 +553,17 @@ def add_serve(sub: Any) -> None:
     )
     p.add_argument(
         "--path",
-        default="square",
-        metavar="PLAN",
-        help="built-in plan: square or loiter (default square)",
+        default=DEFAULT_PATH,
+        metavar="PATH",
+        help=f"a planner ({', '.join(PLANNER_PATHS)}; default {DEFAULT_PATH}), a "
+        f"predetermined survey path ({', '.join(PREDETERMINED_PATHS)}; multi-slalom: the "
+        "first aircraft's line), or a built-in plan in still air (square, loiter)",
+    )
+    p.add_argument(
+        "--agents",
+        type=int,
+        default=None,
+        help="multi-slalom: the lines of the geometry, 2-4 (default 2; the first is flown)",
     )
     p.add_argument(
         "--waypoints",
@@ -375,4 +598,7 @@ def add_serve(sub: Any) -> None:
         metavar="MESSAGE=HZ",
         help="stream rate, repeatable (e.g. GLOBAL_POSITION_INT=50)",
     )
+    g = p.add_argument_group("the survey (a planner's or a predetermined --path)")
+    add_vortex_options(g, unset=True)
+    add_planner_options(p)
     p.set_defaults(func=cmd_serve)

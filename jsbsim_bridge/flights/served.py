@@ -1,13 +1,21 @@
-"""A served live flight: the autopilot flies a plan in scaled real time, and a ground link
-sees it and may take over.
+"""A served live flight: a waypoint follower flies a plan in scaled real time, and a ground
+link sees it and may take over.
 
-The plan comes from a :class:`PlanSource` (a fixed path today; the survey's predetermined
-paths and its replanning planners implement the same two methods). The flight hands its
-plans, progress and events to a :class:`GroundLink` and takes the ground station's
-:class:`GroundOrder` values from it: fly the operator's mission instead of the planner's,
-hand control back, go to item n. When the operator's mission is complete the planner's
-plan is flown again. The MAVLink endpoint is one such link (the command line adapts it;
-this module does not know MAVLink).
+The plan comes from a :class:`PlanSource` polled during the flight (a fixed path: the
+built-in ``square`` and ``loiter``), or is handed over between runs with
+:meth:`ServedFlight.replan` (the live survey, :mod:`jsbsim_bridge.flights.
+survey_closed_served`, where the closed survey loop drives the flight and every replan
+of its planner becomes a new plan). The flight hands its plans, progress and events to
+a :class:`GroundLink` and takes the ground station's :class:`GroundOrder` values from
+it: fly the operator's mission instead of the planner's, hand control back, go to item
+n. When the operator's mission is complete the planner's plan is flown again. The
+MAVLink endpoint is one such link (the command line adapts it; this module does not
+know MAVLink).
+
+The waypoint follower is the autopilot's leg-by-leg L1 guidance by default, or any pilot
+with the same follower interface (``set_waypoints``, ``waypoints``, ``current``,
+``reached``, ``loop_mission``): the live survey's route pilot, the path pilot of the
+JSBSim survey along routes.
 
 Every step of the lockstep loop runs as in any flight; a coordinator observer, called
 every :attr:`ServedFlight.coordinator_period_s` of simulated time, paces the loop to
@@ -25,7 +33,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from jsbsim_bridge.pilots.autopilot import Autopilot, Waypoint, autopilot_at_trim
+from jsbsim_bridge.pilots.autopilot import Waypoint, autopilot_at_trim
 from jsbsim_bridge.sim.lockstep import Lockstep, Observer, RunOutcome, WindField
 from jsbsim_bridge.sim.setup import Setup
 from jsbsim_bridge.sim.units import FT_TO_M, PA_TO_PSI, PSF_TO_PA, RANKINE_TO_K
@@ -211,7 +219,13 @@ class ServedFlight:
     wind
         Wind field (None: still air).
     afc
-        The pneumatic model stepped in the loop (built from ``AfcParams()`` if None).
+        The pneumatic model stepped in the loop (without ``pilot``: built from
+        ``AfcParams()`` if None; with one: None means an aircraft without the AFC
+        channel, rolled by the pilot through its ailerons).
+    pilot
+        The waypoint follower (None: the autopilot at the trim, through the AFC).
+    rotation
+        Inject the wind field's rotation where the airframe allows it.
     """
 
     setup: Setup
@@ -221,7 +235,9 @@ class ServedFlight:
     observers: Sequence[Observer] = ()
     wind: WindField | None = None
     afc: Any = None
-    autopilot: Autopilot = field(init=False)
+    pilot: Any = None
+    rotation: bool = True
+    autopilot: Any = field(init=False)
     loop: Lockstep = field(init=False)
     flying: str = field(init=False, default="planner")
     plan: Plan = field(init=False)
@@ -234,7 +250,7 @@ class ServedFlight:
         if not (self.speed > 0.0):
             raise ValueError(f"speed must be positive, got {self.speed}")
         s = self.setup
-        if self.afc is None:
+        if self.afc is None and self.pilot is None:
             from systems.afc import AfcParams, AfcStepper
 
             b = s.bound
@@ -245,7 +261,7 @@ class ServedFlight:
             )
         from systems.afc import SIGNAL_NAMES
 
-        self.autopilot = autopilot_at_trim(s)
+        self.autopilot = autopilot_at_trim(s) if self.pilot is None else self.pilot
         self.plan = self.source.initial()
         self._fly_planner()
         dt = s.fdm.get_delta_t()
@@ -255,10 +271,12 @@ class ServedFlight:
             s.bound,
             pilot=self.autopilot,
             afc=self.afc,
-            afc_signal_names=SIGNAL_NAMES,
+            afc_signal_names=SIGNAL_NAMES if self.afc is not None else (),
             wind=self.wind,
             frame=s.frame if self.wind is not None else None,
             observers=(self._coordinator, *self.observers),
+            rotation=self.rotation,
+            roll_to_aileron=self.afc is None,
         )
         self.link.plan(self.plan)
 
@@ -316,10 +334,14 @@ class ServedFlight:
             if 0 <= order.index < len(wps):
                 ap.set_waypoints(wps, start_index=order.index)
 
-    def _replan(self, plan: Plan) -> None:
+    def replan(self, plan: Plan) -> None:
+        """Fly (and serve) ``plan`` as the planner's from now on (between runs, or from an
+        observer between steps). The same waypoints with a new estimate only serve the
+        estimate: the flight goes on along them."""
+        same = plan.waypoints == self.plan.waypoints and plan.loop == self.plan.loop
         self.plan = plan
         self.link.plan(plan)
-        if self.flying == "planner":
+        if self.flying == "planner" and not same:
             self._fly_planner()
 
 
@@ -359,7 +381,7 @@ class _Coordinator:
             self._next_plan = t + f.source.period_s
             plan = f.source.update(t, x)
             if plan is not None:
-                f._replan(plan)
+                f.replan(plan)
         for order in f.link.orders():
             f._apply(order)
             self._seen_reached = len(f.autopilot.reached)

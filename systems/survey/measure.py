@@ -266,6 +266,26 @@ def measure(
     agent
         Index of the aircraft.
     """
+    u, v, _ = measured_wind(
+        kind, states, field=field, sensors=sensors, noise_mps=noise_mps, rng=rng
+    )
+    t = np.asarray(states.t, dtype=float)
+    x = np.asarray(states.north, dtype=float)
+    y = np.asarray(states.east, dtype=float)
+    return WindSamples.of(t=t, x=x, y=y, u=u, v=v, agent=agent)
+
+
+def measured_wind(
+    kind: str,
+    states: FlightStates,
+    *,
+    field: VortexField | None = None,
+    sensors: SensorSuite = DEFAULT_SENSORS,
+    noise_mps: float = 0.0,
+    rng: np.random.Generator,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The measured wind (north, east, down) [m/s] of :func:`measure` (the same draws in
+    the same order); the ideal measurement's vertical wind is the columnar field's, 0."""
     if not (math.isfinite(noise_mps) and noise_mps >= 0.0):
         raise ValueError(f"noise must be >= 0 m/s, got {noise_mps}")
     t = np.asarray(states.t, dtype=float)
@@ -275,9 +295,10 @@ def measure(
         if field is None:
             raise ValueError("the ideal measurement needs the field")
         u, v = field.wind(x, y, t)
+        w = np.zeros(t.shape)
     elif kind == "direct":
         s = sensed(states, sensors, rng)
-        u, v, _ = direct_wind(
+        u, v, w = direct_wind(
             airspeed=s.airspeed,
             alpha=s.alpha,
             beta=s.beta,
@@ -292,4 +313,56 @@ def measure(
         raise ValueError(f"unknown measurement {kind!r}; available: {', '.join(MEASUREMENTS)}")
     u = np.asarray(u, dtype=float) + noise_mps * rng.standard_normal(t.shape)
     v = np.asarray(v, dtype=float) + noise_mps * rng.standard_normal(t.shape)
-    return WindSamples.of(t=t, x=x, y=y, u=u, v=v, agent=agent)
+    return u, v, np.asarray(w, dtype=float)
+
+
+_SENSED = (
+    ("airspeed", "airspeed", 1e-3),
+    ("alpha", "alpha", 1e-6),
+    ("beta", "beta", 1e-6),
+    ("phi", "phi", 1e-6),
+    ("theta", "theta", 1e-6),
+    ("psi", "psi", 1e-6),
+    ("v_north", "gnss_horizontal", 1e-3),
+    ("v_east", "gnss_horizontal", 1e-3),
+    ("v_down", "gnss_vertical", 1e-3),
+)
+"""(state, sensor of the suite, finite-difference step in the state's unit)."""
+
+
+def wind_variance(
+    kind: str,
+    states: FlightStates,
+    *,
+    sensors: SensorSuite = DEFAULT_SENSORS,
+    noise_mps: float = 0.0,
+) -> tuple[FloatArray, FloatArray]:
+    """The variance of the measured wind at each sample [m^2/s^2]: horizontal (the sum of
+    the north and east components' variances, the trace of their covariance) and
+    vertical.
+
+    First-order propagation of the sensors' white noise through the direct method,
+    var(w_i) = sum_k (d w_i / d s_k)^2 sigma_k^2 over the nine sensed channels (the
+    derivatives by central differences of :func:`direct_wind` at the sampled state), plus
+    the added white noise ``noise_mps`` on each horizontal component. The ideal
+    measurement has only the added noise (2 noise^2 horizontally, 0 vertically). Biases
+    are not variances: they are left out.
+    """
+    t = np.asarray(states.t, dtype=float)
+    var_h = np.full(t.shape, 2.0 * noise_mps**2)
+    var_v = np.zeros(t.shape)
+    if kind == "ideal":
+        return var_h, var_v
+    if kind != "direct":
+        raise ValueError(f"unknown measurement {kind!r}; available: {', '.join(MEASUREMENTS)}")
+    base = {name: np.asarray(getattr(states, name), dtype=float) for name, _, _ in _SENSED}
+    for name, sensor, h in _SENSED:
+        sigma = getattr(sensors, sensor).noise_std
+        if sigma == 0.0:
+            continue
+        hi = direct_wind(**{**base, name: base[name] + h})
+        lo = direct_wind(**{**base, name: base[name] - h})
+        d = [(a - b) / (2.0 * h) for a, b in zip(hi, lo, strict=True)]
+        var_h += (d[0] ** 2 + d[1] ** 2) * sigma**2
+        var_v += d[2] ** 2 * sigma**2
+    return var_h, var_v

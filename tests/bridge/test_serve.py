@@ -109,6 +109,8 @@ def test_afcsim_serve_writes_the_plan_and_a_tlog(tmp_path):
     port = _free_port()
     r = afcsim(
         "serve",
+        "--path",
+        "square",
         "--mavlink",
         f"udpout:127.0.0.1:{port}",
         "--duration",

@@ -20,6 +20,8 @@ from systems.survey.measure import (
     body_to_ned,
     direct_wind,
     measure,
+    measured_wind,
+    wind_variance,
 )
 from systems.wind import reference_vortex
 
@@ -205,3 +207,23 @@ def test_bad_measurement_requests_are_refused():
         measure("direct", s, noise_mps=-1.0, rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="noise_std"):
         SensorError(noise_std=-0.1)
+
+
+@pytest.mark.parametrize(("psi", "phi"), [(0.3, 0.0), (2.2, math.radians(25.0))])
+def test_the_wind_variance_is_the_monte_carlo_variance_of_the_direct_method(psi, phi):
+    """The first-order variance of the measured wind equals the scatter of 40,000 direct
+    measurements of one state (the default sensors' noise, 0.2 m/s added noise): level
+    and in a 25 deg bank."""
+    n = 40_000
+    s = _states(n, psi=psi, phi=phi)
+    u, v, w = measured_wind("direct", s, noise_mps=0.2, rng=np.random.default_rng(7))
+    var_h, var_v = wind_variance("direct", s, noise_mps=0.2)
+    assert np.ptp(var_h) == 0.0 and var_h[0] > 2.0 * 0.2**2
+    # The sample variance of n draws has a relative standard error sqrt(2 / n), 0.7 %.
+    assert u.var() + v.var() == pytest.approx(var_h[0], rel=0.03)
+    assert w.var() == pytest.approx(var_v[0], rel=0.03)
+    # The same draws as measure(): the measured wind is that of the samples.
+    samples = measure("direct", s, noise_mps=0.2, rng=np.random.default_rng(7))
+    assert np.array_equal(samples.u, u) and np.array_equal(samples.v, v)
+    ideal_h, ideal_v = wind_variance("ideal", s, noise_mps=0.5)
+    assert_allclose(ideal_h, 0.5) and not ideal_v.any()
