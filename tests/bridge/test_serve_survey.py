@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "gcs"))
-from cli_helpers import afcsim, assert_one_line_error
+from cli_helpers import afcsim, afcsim_started, assert_one_line_error
 from mavlink_helpers import free_port, mavsdk_items, mavsdk_session, run_mavproxy, wait_for
 
 from gcs import Waypoint
@@ -30,7 +30,7 @@ def _config(**kw):
         mode="jsbsim",
         noise_mps=kw.pop("noise", 0.0),
         measure=kw.pop("measure", "ideal"),
-        seed=1,
+        seed=kw.pop("seed", 1),
     )
     kw.setdefault("start_distance_m", 2500.0)
     return ClosedSurveyConfig(survey=survey, planner=kw.pop("planner", "fisher"), **kw)
@@ -80,7 +80,7 @@ def test_the_served_survey_replans_fences_and_measures(tmp_path):
     from pymavlink import mavutil
 
     wpl, tlog = tmp_path / "plan.txt", tmp_path / "run.tlog"
-    config = _config(measure="direct", noise=0.5, budget_m=4000.0)
+    config = _config(measure="direct", noise=0.5, budget_m=3000.0)
     survey, endpoint, link, feed = survey_session(
         config, speed=math.inf, urls=[f"udpout:127.0.0.1:{free_port()}"], tlog=tlog, waypoints=wpl
     )
@@ -94,7 +94,7 @@ def test_the_served_survey_replans_fences_and_measures(tmp_path):
 
     link.write_waypoints = write_waypoints
     try:
-        result = survey.run(link=link, speed=math.inf, duration_s=300.0, observers=(feed,))
+        result = survey.run(link=link, speed=math.inf, duration_s=200.0, observers=(feed,))
         final = endpoint.served_mission()
     finally:
         endpoint.close()
@@ -167,7 +167,7 @@ def test_mavsdk_follows_the_replans_flies_its_upload_then_hands_back():
 
     port = free_port()
     config = _config(noise=0.5, budget_m=30000.0, crb_target_pct=0.01)
-    speed = 20.0
+    speed = 30.0
     survey, endpoint, link, feed = survey_session(
         config, speed=speed, urls=[f"udpout:127.0.0.1:{port}"]
     )
@@ -193,7 +193,7 @@ def test_mavsdk_follows_the_replans_flies_its_upload_then_hands_back():
         kwargs={
             "link": link,
             "speed": speed,
-            "duration_s": 400.0,
+            "duration_s": 450.0,
             "observers": (feed, Truth()),
             "on_flight": served.append,
         },
@@ -310,6 +310,61 @@ def test_mavproxy_saves_the_served_survey_plan_and_lists_its_fence(tmp_path):
         assert float(x[2]) == pytest.approx(c.lat_deg, abs=1e-6)
         assert float(x[3]) == pytest.approx(c.lon_deg, abs=1e-6)
         assert float(x[5][3:]) == pytest.approx(c.radius_m, abs=0.05)
+
+
+def test_live_survey_runs_are_the_same_for_a_seed():
+    """With noise (drawn sample by sample as the samples come), two live runs of one
+    seed decide and fit the same, bit for bit; another seed does not."""
+    import numpy as np
+
+    from jsbsim_bridge.flights.survey_closed_served import LiveSurvey
+
+    def run(seed):
+        c = _config(measure="direct", noise=0.5, budget_m=2000.0, seed=seed)
+        r = LiveSurvey(c).run(speed=math.inf, duration_s=120.0)
+        return r, [x.theta for x in r.loop.records if x.theta is not None]
+
+    (a, ta), (b, tb), (_, tc) = run(1), run(1), run(2)
+    assert a.end == b.end == "budget" and len(ta) == len(tb) > 3
+    assert all(np.array_equal(x, y) for x, y in zip(ta, tb, strict=True))
+    assert np.array_equal(a.loop.samples.u, b.loop.samples.u)
+    assert not np.array_equal(ta[-1], tc[-1])
+
+
+def test_ctrl_c_ends_a_live_survey_with_130_and_keeps_its_files(tmp_path):
+    import os
+    import signal
+    import time
+
+    wpl, tlog = tmp_path / "plan.txt", tmp_path / "run.tlog"
+    proc = afcsim_started(
+        "serve",
+        "--speed",
+        "10",
+        "--mavlink",
+        f"udpout:127.0.0.1:{free_port()}",
+        "--waypoints",
+        str(wpl),
+        "--tlog",
+        str(tlog),
+    )
+    start = None
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:  # the plan rewritten at least once after the first
+        if wpl.exists():
+            start = start or wpl.stat().st_mtime_ns
+            if wpl.stat().st_mtime_ns != start:
+                break
+        time.sleep(0.1)
+    else:
+        proc.kill()
+        raise AssertionError("the live survey never replanned")
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in out
+    assert len(read_wpl(wpl)) == 4  # a planner's horizon of 4 steps
+    assert tlog.stat().st_size > 1000
 
 
 @pytest.mark.parametrize(
