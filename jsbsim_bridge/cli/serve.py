@@ -426,6 +426,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
     )
     if args.path in PREDETERMINED_PATHS:
         refuse(args, _PLANNER_ONLY, f"--path {args.path} is predetermined")
+    else:
+        refuse(
+            args,
+            {"standoff": "--standoff"},
+            f"the planner {args.path} chooses its own distances (--standoff places a "
+            "predetermined path)",
+        )
     return _serve_survey(args, links)
 
 

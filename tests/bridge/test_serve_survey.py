@@ -377,6 +377,7 @@ def test_ctrl_c_ends_a_live_survey_with_130_and_keeps_its_files(tmp_path):
         (["--path", "fisher", "--throttle", "0.5"], ["--throttle", "survey"]),
         (["--path", "fisher", "--start-distance", "100"], ["inside its core keep-out"]),
         (["--path", "inverted", "--budget-m", "0"], ["budget"]),
+        (["--path", "fisher", "--standoff", "500"], ["--standoff", "chooses its own"]),
     ],
 )
 def test_bad_survey_serve_input_is_one_line(args, words):
