@@ -176,11 +176,17 @@ def test_mavsdk_follows_the_replans_flies_its_upload_then_hands_back():
     track = []
     served = []
 
+    stop = threading.Event()
+
     class Truth:
+        """The position once a simulated second; Ctrl-C once the test is done."""
+
         period_s = 1.0
 
         def observe(self, t, x):
             track.append((t, *frame.to_north_east(x[I_LAT], x[I_LON])))
+            if stop.is_set():
+                raise KeyboardInterrupt
 
     target = (-5000.0, 3000.0)  # 4.3 km from the start, 5.8 km from the vortex
     beyond = (-5000.0, 20000.0)
@@ -188,17 +194,14 @@ def test_mavsdk_follows_the_replans_flies_its_upload_then_hands_back():
         Waypoint(lat_deg=la, lon_deg=lo, alt_rel_m=914.4)
         for la, lo in (frame.to_lat_lon_deg(*target), frame.to_lat_lon_deg(*beyond))
     ]
-    worker = threading.Thread(
-        target=survey.run,
-        kwargs={
-            "link": link,
-            "speed": speed,
-            "duration_s": 450.0,
-            "observers": (feed, Truth()),
-            "on_flight": served.append,
-        },
-        daemon=True,
-    )
+
+    def serve():
+        try:
+            survey.run(link=link, speed=speed, observers=(feed, Truth()), on_flight=served.append)
+        except KeyboardInterrupt:
+            pass
+
+    worker = threading.Thread(target=serve, daemon=True)
 
     def distance_to_target():
         _, n, e = track[-1]
@@ -242,8 +245,9 @@ def test_mavsdk_follows_the_replans_flies_its_upload_then_hands_back():
         wait_for(lambda: served, timeout=20.0)
         first, second, fence, d0, d1, back = mavsdk_session(port, body, timeout=90.0)
     finally:
+        stop.set()
+        worker.join(60.0)
         endpoint.close()
-    worker.join(60.0)
     assert not worker.is_alive()
     plans = [_grid(p) for p in rec.plans]
     assert _items(first) in plans and _items(second) in plans
