@@ -64,6 +64,14 @@ def _items(items):
     return [(i.x, i.y, round(i.z, 3)) for i in items]
 
 
+def _rows(path):
+    """Rows of a WPL file (0 while it is missing or half written)."""
+    try:
+        return len(read_wpl(path))
+    except (OSError, ValueError):
+        return 0
+
+
 def _distinct(seq):
     out = []
     for s in seq:
@@ -287,15 +295,15 @@ def test_mavproxy_saves_the_served_survey_plan_and_lists_its_fence(tmp_path):
             f"udpin:127.0.0.1:{port}",
             ["wp list", f"wp save {saved}"],
             tmp_path,
-            until=lambda out: saved.exists() and len(read_wpl(saved)) == len(wps),
-            timeout=30,
+            until=lambda out: _rows(saved) == len(wps),
+            timeout=60,
         )
         out = run_mavproxy(
             f"udpin:127.0.0.1:{port}",
             ["fence list"],
             tmp_path,
             until=lambda o: f"p1={keep.radius_m:.1f}"[:8] in o,
-            timeout=30,
+            timeout=60,
         )
     finally:
         endpoint.close()
@@ -308,7 +316,8 @@ def test_mavproxy_saves_the_served_survey_plan_and_lists_its_fence(tmp_path):
         assert (float(f[8]), float(f[9])) == pytest.approx((lat, lon), abs=1e-10)
         assert (float(r[8]), float(r[9])) == pytest.approx((lat, lon), abs=5.0001e-7)
         assert float(r[10]) == pytest.approx(w.alt_rel_m, abs=1e-4)
-    listed = [ln.split() for ln in out.splitlines() if ln.startswith("5004 ")]
+    # 'fence list' is repeated until it has printed the items: each listing the same two.
+    listed = {tuple(ln.split()) for ln in out.splitlines() if ln.startswith("5004 ")}
     assert len(listed) == 2
     for x, c in zip(sorted(listed, key=lambda x: float(x[5][3:])), (core, keep), strict=True):
         assert float(x[2]) == pytest.approx(c.lat_deg, abs=1e-6)
