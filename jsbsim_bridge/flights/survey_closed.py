@@ -70,6 +70,28 @@ DEFAULT_BUDGET_M = 20_000.0
 """Flight-distance budget of all aircraft together [m]: twice the 10 km slalom, enough
 to reach the core from 5 km and survey it."""
 
+JSBSIM_ROLL_IN_S = 7.0
+"""Roll-in time of the planners' turn model in the JSBSim mode [s]
+(:attr:`systems.survey.planning.PlannerSettings.roll_in_s`; 0 in the kinematic mode,
+whose point mass banks at once): measured in the closed loop, the AFC airframe's
+autopilot took 7.0 s to roll from wings level to its 25 deg bank limit (info-global,
+30 deg limit, isolated field from 2.5 km, seed 1; ``afcsim handling`` gives 11.4 s for
+a 30 deg change at full command, see ``docs/handling.md``)."""
+
+JSBSIM_KEEP_OUT_SIGMAS = 1.0
+"""Uncertainty guard of the keep-out in the JSBSim mode [standard deviations of its
+radius] (:attr:`systems.survey.planning.PlannerSettings.keep_out_sigmas`; 0 in the
+kinematic mode, whose study keeps its published results): the early fits put the
+keep-out 30 % short of the truth (321 +- 105 m against 463 m), and the airframe cannot
+turn away in the 9 s to the next estimate (``docs/planners.md``)."""
+
+JSBSIM_KEEP_OUT_MARGIN_M = 100.0
+"""Guard distance of the keep-out in the JSBSim mode [m]
+(:attr:`systems.survey.planning.PlannerSettings.keep_out_margin_m`; 0 in the kinematic
+mode): the AFC airframe's inward cross-track error where its track came closest to the
+centre, 40 to 155 m, as the L1 guidance converges onto a re-routed path
+(``docs/planners.md``)."""
+
 ACCURACY_MARKS_PCT = (5.0, 1.0)
 """The error levels whose distance a run reports (``distance_to_pct``)."""
 
@@ -237,6 +259,9 @@ def build_planner(
         "step_m": config.step_m,
         "airspeed_mps": s.point_mass.airspeed_mps,
         "bank_limit_rad": s.point_mass.bank_limit_rad,
+        "roll_in_s": JSBSIM_ROLL_IN_S if s.mode == "jsbsim" else 0.0,
+        "keep_out_margin_m": JSBSIM_KEEP_OUT_MARGIN_M if s.mode == "jsbsim" else 0.0,
+        "keep_out_sigmas": JSBSIM_KEEP_OUT_SIGMAS if s.mode == "jsbsim" else 0.0,
     }
     try:
         if config.predetermined:

@@ -68,7 +68,7 @@ from systems.survey.estimator import Estimate
 from systems.survey.measure import FlightStates, measured_wind, wind_variance
 from systems.survey.paths import PathGeometry, Waypoint
 from systems.survey.planning import AircraftFix, Decision, Planner, Route, Situation
-from systems.survey.planning.feasibility import keep_out
+from systems.survey.planning.feasibility import planning_keep_out
 from systems.survey.planning.moves import holding_route
 from systems.survey.samples import WindSamples
 from systems.wind import VortexField, VortexModel, VortexWindNed
@@ -333,7 +333,7 @@ class LiveSurvey:
         fix = self.flight.fix()
         st = self.planner.settings
         if theta is not None:
-            keep = keep_out(self.model, theta, st.airspeed_mps, st.wind_fraction)
+            keep = planning_keep_out(self.model, theta, st)
             return holding_route(fix, st, keep)
         # A circle to the right of the course, starting where the aircraft is.
         right = fix.course_rad + 0.5 * math.pi

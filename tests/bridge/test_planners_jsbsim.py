@@ -14,6 +14,7 @@ from planner_cases import check_constraints
 from jsbsim_bridge.flights.survey import SurveyConfig, build_field
 from jsbsim_bridge.flights.survey_closed import (
     ClosedSurveyConfig,
+    build_planner,
     run_closed_survey,
     start_fixes,
 )
@@ -213,3 +214,27 @@ def test_a_start_inside_the_core_is_refused_in_jsbsim_too():
         "unknown aircraft",
         "nosuch",
     )
+
+
+def test_the_flown_track_stays_outside_the_true_keep_out():
+    """The study's JSBSim case that came inside before the JSBSim mode's turn model and
+    guards (info-global, 30 deg limit, isolated, from 2.5 km, 0.5 m/s noise, seed 1:
+    closest approach 428 m against the 463 m keep-out): the AFC airframe's flown track
+    now stays outside the keep-out of the TRUE vortex, the estimate is as good, and the
+    kinematic twin's planner is the unguarded one."""
+    kw = {"heading_limit_deg": 30.0, "field": "isolated"}
+    run = run_closed_survey(_config("info-global", **kw))
+    s = run.summary
+    assert s["status"] == "completed", s["cause"]
+    true_keep = keep_out(run.model, run.field.theta(run.model), 45.0, 2.0 / 3.0).radius_m
+    assert true_keep == pytest.approx(463.2, abs=0.1)
+    (tr,) = run.tracks
+    cn, ce = run.field.centre(0.0)
+    closest = np.hypot(tr.states.north - cn, tr.states.east - ce).min()
+    assert closest == pytest.approx(s["standoff_m"])
+    assert closest >= true_keep
+    assert max(abs(v) for v in s["error_pct"].values()) < 1.0
+    jsb = build_planner(_config("info-global", **kw), run.field).settings
+    kin = build_planner(_config("info-global", mode="kinematic", **kw), run.field).settings
+    assert (jsb.roll_in_s, jsb.keep_out_margin_m, jsb.keep_out_sigmas) == (7.0, 100.0, 1.0)
+    assert (kin.roll_in_s, kin.keep_out_margin_m, kin.keep_out_sigmas) == (0.0, 0.0, 0.0)

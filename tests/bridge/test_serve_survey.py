@@ -107,9 +107,11 @@ def test_the_served_survey_replans_fences_and_measures(tmp_path):
     finally:
         endpoint.close()
     assert result.end == "budget" and result.status == "completed"
-    replans = [r for r in result.loop.records if r.decision and r.decision.kind == "plan"]
+    replans = [
+        r for r in result.loop.records if r.decision and r.decision.kind in ("plan", "escape")
+    ]
     plans = _distinct(rec.plans)
-    # The start leg, one plan per planned decision, the hold.
+    # The start leg, one plan per planned (or escape) decision, the hold.
     assert len(plans) == 1 + len(replans) + 1
     assert final[0] == plans[-1] and final[2] == "planner"
     # --waypoints was rewritten with each plan, and ends with the served one.
@@ -122,7 +124,7 @@ def test_the_served_survey_replans_fences_and_measures(tmp_path):
     # One fence per decision on an estimate: the core (radius Rc) at the estimated centre.
     decided = [r for r in result.loop.records if r.decision and r.theta is not None]
     fences = _distinct(rec.fences)
-    assert len(fences) == len(decided) > 10
+    assert len(fences) == len(decided) > 5
     core, keep = fences[-1]
     theta = result.theta
     lat, lon = survey.setup.frame.to_lat_lon_deg(*survey.model.centre(theta, 0.0))

@@ -89,6 +89,21 @@ class PlannerSettings:
         Points per step at which the planners evaluate a step (midpoints of equal parts).
     bank_limit_rad
         The aircraft's bank limit [rad]: the turn a course change needs (:func:`turn_points`).
+    roll_in_s
+        Time the aircraft flies on along its previous course before it turns at the bank
+        limit [s] (>= 0): the time its roll takes to reach the bank limit
+        (:func:`turn_points`). 0 for an aircraft that banks at once (the kinematic point
+        mass); the closed loop's JSBSim mode sets the AFC airframe's measured figure.
+    keep_out_margin_m
+        Guard distance added to the keep-out [m] (>= 0, :mod:`.feasibility`): covers how
+        far inside its planned turns the aircraft flying the routes may come. 0 for the
+        kinematic point mass; the closed loop's JSBSim mode sets a measured figure.
+    keep_out_sigmas
+        Further guard [standard deviations of the keep-out radius] (>= 0): the keep-out
+        grows by this many standard deviations of its radius at the estimate's
+        covariance (:func:`.feasibility.radius_sigma_m`), so that a poor early estimate
+        keeps the aircraft as far out as its uncertainty says it may need to be. 0: the
+        rule at the estimate alone (the kinematic study's setting).
     """
 
     step_m: float = DEFAULT_STEP_M
@@ -100,6 +115,9 @@ class PlannerSettings:
     wind_fraction: float = 2.0 / 3.0
     subpoints: int = 3
     bank_limit_rad: float = math.radians(25.0)
+    roll_in_s: float = 0.0
+    keep_out_margin_m: float = 0.0
+    keep_out_sigmas: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.step_m) and self.step_m > 0.0):
@@ -120,6 +138,14 @@ class PlannerSettings:
             raise ValueError(f"subpoints must be at least 1, got {self.subpoints}")
         if not 0.0 < self.bank_limit_rad < 0.5 * math.pi:
             raise ValueError(f"bank_limit_rad must be in (0, pi/2), got {self.bank_limit_rad}")
+        if not (math.isfinite(self.roll_in_s) and self.roll_in_s >= 0.0):
+            raise ValueError(f"roll_in_s must be a time >= 0 s, got {self.roll_in_s}")
+        m = self.keep_out_margin_m
+        if not (math.isfinite(m) and m >= 0.0):
+            raise ValueError(f"keep_out_margin_m must be a distance >= 0 m, got {m}")
+        k = self.keep_out_sigmas
+        if not (math.isfinite(k) and k >= 0.0):
+            raise ValueError(f"keep_out_sigmas must be >= 0, got {k}")
 
     @property
     def step_s(self) -> float:
@@ -248,6 +274,15 @@ class Decision:
         return self.kind == "hold"
 
 
+def situation_covariance(situation: Situation) -> FloatArray | None:
+    """The covariance of the estimate planned with: this update's fit's, None when the
+    planner plans with an older estimate (``fresh`` False) or the fit has none."""
+    est = situation.estimate
+    if not situation.fresh or est is None or est.covariance is None:
+        return None
+    return np.asarray(est.covariance, dtype=float)
+
+
 class Planner(Protocol):
     """A planner: asked at every estimate update, it returns the next routes."""
 
@@ -334,7 +369,8 @@ def turn_points(
     long_way: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """Where the aircraft flies while it turns from ``prev_course`` onto ``course`` at a
-    corner (north, east): shape ``(..., TURN_POINTS)`` [m] (all at the corner for a
+    corner (north, east): shape ``(..., TURN_POINTS)`` [m], ``(..., TURN_POINTS + 1)``
+    with a roll-in (the first point where the roll-in ends) (all at the corner for a
     straight step); ``long_way``: the turn the other way round (by 360 deg less the
     change), which a tracker may take for a reversal (:data:`REVERSAL_RAD`).
 
@@ -342,8 +378,16 @@ def turn_points(
     a circle of radius V^2 / (g tan phi) at the turn rate omega = g tan(phi) / V, and the
     wind (taken as the estimate at the corner, uniform over the turn) carries it by
     w tau after tau seconds (the turn of a Dubins aircraft in a steady wind: a trochoid,
-    McGee and Hedrick, J. Guidance 30(2), 2007). The turn takes |d psi| / omega. Starting
-    at the corner is conservative: the L1 tracker starts turning before it.
+    McGee and Hedrick, J. Guidance 30(2), 2007). The turn takes |d psi| / omega.
+
+    An aircraft whose roll is slow (``settings.roll_in_s`` > 0) first flies on along the
+    previous course for ``roll_in_s`` seconds, in the air at the airspeed and carried by
+    the wind, and only then turns at the bank limit: a bank that ramps up from level over
+    that time turns the aircraft half as much as the full bank would, so flying straight
+    through it bounds the roll-in from outside (the transition spiral of a banked turn,
+    whose circle is displaced by about half its length along the tangent). This is the
+    part of the flown turn that the closed loop's re-routing cannot hide: every route
+    starts where the aircraft is, and the turn onto its first step starts there too.
     """
     p = np.asarray(prev_course, dtype=float)
     dpsi = wrap_angle(np.asarray(course, dtype=float) - p)
@@ -353,11 +397,20 @@ def turn_points(
     q = np.round(dpsi / quantum)
     half = FREE_OPTIONS // 2
     if np.all(np.abs(dpsi - q * quantum) < 1e-9) and np.all(np.abs(q) <= half):
-        table = _turn_table(quantum, settings.airspeed_mps, settings.bank_limit_rad, half, long_way)
+        table = _turn_table(
+            quantum,
+            settings.airspeed_mps,
+            settings.bank_limit_rad,
+            half,
+            long_way,
+            settings.roll_in_s,
+        )
         idx = q.astype(np.int64) + half
         ahead, right, tau = table[0][idx], table[1][idx], table[2][idx]
     else:
-        ahead, right, tau = _turns(dpsi, settings.airspeed_mps, settings.bank_limit_rad, long_way)
+        ahead, right, tau = _turns(
+            dpsi, settings.airspeed_mps, settings.bank_limit_rad, long_way, settings.roll_in_s
+        )
     cp, sp = np.cos(p)[..., None], np.sin(p)[..., None]
     return (
         np.asarray(north, dtype=float)[..., None]
@@ -381,21 +434,22 @@ def _option_spacing(settings: PlannerSettings) -> float:
 
 @functools.lru_cache(maxsize=64)
 def _turn_table(
-    quantum: float, airspeed: float, bank: float, half: int, long_way: bool
+    quantum: float, airspeed: float, bank: float, half: int, long_way: bool, roll_in_s: float
 ) -> FloatArray:
     """:func:`_turns` of the changes -half..half quanta (wrapped), shape (3, 2 half + 1,
     TURN_POINTS): ahead, right, time."""
     dpsi = wrap_angle(quantum * np.arange(-half, half + 1))
-    table = np.stack(_turns(np.asarray(dpsi, dtype=float), airspeed, bank, long_way))
+    table = np.stack(_turns(np.asarray(dpsi, dtype=float), airspeed, bank, long_way, roll_in_s))
     table.setflags(write=False)
     return table
 
 
 def _turns(
-    dpsi: FloatArray, airspeed: float, bank: float, long_way: bool
+    dpsi: FloatArray, airspeed: float, bank: float, long_way: bool, roll_in_s: float = 0.0
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Turns of course changes ``dpsi`` in the air: distance ahead of and to the right of
-    the corner [m] and time [s] at each point, shape (..., TURN_POINTS)."""
+    the corner [m] and time [s] at each point, shape (..., TURN_POINTS); the turn starts
+    after ``roll_in_s`` seconds straight on (:func:`turn_points`)."""
     mag = np.abs(dpsi)
     side = np.where(dpsi >= 0.0, 1.0, -1.0)
     if long_way:
@@ -404,8 +458,17 @@ def _turns(
     radius = airspeed / omega
     # Turned by alpha the aircraft is R sin(alpha) ahead and R (1 - cos(alpha)) to the
     # side, in the air.
-    alpha = mag[..., None] * (np.arange(1, TURN_POINTS + 1) / TURN_POINTS)
-    return radius * np.sin(alpha), side[..., None] * radius * (1.0 - np.cos(alpha)), alpha / omega
+    # With a roll-in the point where it ends (alpha = 0) is checked too: the straight run
+    # of V roll_in_s (300 m and more) may pass closer to the centre than either end.
+    first = 0 if roll_in_s > 0.0 else 1
+    alpha = mag[..., None] * (np.arange(first, TURN_POINTS + 1) / TURN_POINTS)
+    ahead = radius * np.sin(alpha)
+    right = side[..., None] * radius * (1.0 - np.cos(alpha))
+    tau = alpha / omega
+    if roll_in_s > 0.0:  # (without a roll-in the point mass's figures stay bit for bit)
+        ahead = ahead + airspeed * roll_in_s
+        tau = tau + roll_in_s
+    return ahead, right, tau
 
 
 def positions_along(

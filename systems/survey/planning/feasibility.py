@@ -28,6 +28,15 @@ bounds where a course change takes the aircraft, with or without a heading limit
 :meth:`KeepOut.radius_m` is the circle around the estimated centre that holds every
 infeasible point (the outer root of v_theta(r) + Vb = f V, at least Rc): the ground
 station draws it; the planners test points with :meth:`KeepOut.feasible`.
+
+Guards (:func:`planning_keep_out`, all 0 for the kinematic point mass): an aircraft that
+does not fly its routes as planned (the JSBSim AFC airframe's slow roll and its L1
+guidance converging onto a path re-routed from where it is) may come closer to the
+centre than its planned points; with a guard distance ``margin_m`` a point is feasible
+only if the point that much nearer the estimated centre is (in the isolated field: the
+keep-out circle grown by the margin). A poor early estimate may put the keep-out far
+short of the truth; ``keep_out_sigmas`` grows the margin by that many standard
+deviations of the radius at the estimate's covariance (:func:`radius_sigma_m`).
 """
 
 from __future__ import annotations
@@ -57,12 +66,16 @@ class KeepOut:
         The aircraft's airspeed [m/s].
     wind_fraction
         Largest estimated wind at a planned point, as a fraction of the airspeed.
+    margin_m
+        Guard distance [m] (>= 0): a point is feasible only if the point this much closer
+        to the estimated centre is (see the module docstring); 0 for the rule itself.
     """
 
     model: VortexModel
     theta: FloatArray
     airspeed_mps: float
     wind_fraction: float
+    margin_m: float = 0.0
 
     @property
     def wind_limit_mps(self) -> float:
@@ -76,6 +89,11 @@ class KeepOut:
         cn, ce = self._centre(t)
         dx = np.asarray(north, dtype=float) - cn
         dy = np.asarray(east, dtype=float) - ce
+        if self.margin_m > 0.0:
+            # The point margin_m nearer the centre (the centre itself if closer than that).
+            r = np.hypot(dx, dy)
+            scale = np.maximum(r - self.margin_m, 0.0) / np.maximum(r, 1e-9)
+            dx, dy = dx * scale, dy * scale
         r2 = dx * dx + dy * dy
         vmax, rc = float(self.theta[0]), float(self.theta[1])
         k = (2.0 * self.model.sense * vmax * rc) / (rc * rc + r2)
@@ -96,11 +114,17 @@ class KeepOut:
     def clearance_m(
         self, north: ArrayLike, east: ArrayLike, t: ArrayLike | None = None
     ) -> FloatArray:
-        """Distance from the estimated centre beyond the keep-out radius [m] (negative
-        inside): what the escape move maximises."""
+        """Distance from the estimated centre beyond the guarded keep-out radius [m]
+        (negative inside): what the escape move maximises."""
         cn, ce = self._centre(t)
         r = np.hypot(np.asarray(north, dtype=float) - cn, np.asarray(east, dtype=float) - ce)
-        return r - self.radius_m
+        return r - self.guarded_radius_m
+
+    @property
+    def guarded_radius_m(self) -> float:
+        """:attr:`radius_m` plus the guard distance :attr:`margin_m` [m]: the circle that
+        holds every point the planners treat as infeasible."""
+        return self.radius_m + self.margin_m
 
     def _centre(self, t: ArrayLike | None) -> tuple[FloatArray, FloatArray]:
         th = self.theta
@@ -128,7 +152,12 @@ class KeepOut:
 
 
 def keep_out(
-    model: VortexModel, theta: FloatArray, airspeed_mps: float, wind_fraction: float
+    model: VortexModel,
+    theta: FloatArray,
+    airspeed_mps: float,
+    wind_fraction: float,
+    *,
+    margin_m: float = 0.0,
 ) -> KeepOut:
     """The feasibility rule at an estimate (see the module docstring)."""
     return KeepOut(
@@ -136,7 +165,58 @@ def keep_out(
         theta=np.asarray(theta, dtype=float),
         airspeed_mps=airspeed_mps,
         wind_fraction=wind_fraction,
+        margin_m=margin_m,
     )
+
+
+def planning_keep_out(
+    model: VortexModel,
+    theta: FloatArray,
+    settings: PlannerSettings,
+    covariance: ArrayLike | None = None,
+) -> KeepOut:
+    """The rule a planner tests its steps with: at the settings' airspeed and wind
+    fraction, guarded by their ``keep_out_margin_m`` plus ``keep_out_sigmas`` standard
+    deviations of the keep-out radius at the estimate's ``covariance``
+    (:func:`radius_sigma_m`; None: no uncertainty guard)."""
+    margin = settings.keep_out_margin_m
+    if settings.keep_out_sigmas > 0.0 and covariance is not None:
+        sd = radius_sigma_m(model, theta, covariance, settings.airspeed_mps, settings.wind_fraction)
+        if math.isfinite(sd):
+            # At most the radius itself: a first fit's deviation may be kilometres, and a
+            # guard that holds the aircraft out of reach of the data never shrinks.
+            radius = keep_out(model, theta, settings.airspeed_mps, settings.wind_fraction).radius_m
+            margin += min(settings.keep_out_sigmas * sd, radius)
+    return keep_out(model, theta, settings.airspeed_mps, settings.wind_fraction, margin_m=margin)
+
+
+def radius_sigma_m(
+    model: VortexModel,
+    theta: FloatArray,
+    covariance: ArrayLike,
+    airspeed_mps: float,
+    wind_fraction: float,
+) -> float:
+    """Standard deviation of :attr:`KeepOut.radius_m` at an estimate [m]: the first-order
+    propagation of the estimate's covariance C, sqrt(g^T C g) with g the gradient of the
+    radius by the parameters (central differences; the radius depends on Vmax, Rc and
+    the bulk speed only). NaN if the covariance is not finite."""
+    th = np.asarray(theta, dtype=float)
+    cov = np.asarray(covariance, dtype=float)
+    if cov.shape != (th.size, th.size) or not np.all(np.isfinite(cov)):
+        return math.nan
+    idx = [0, 1] + ([model.index("vb")] if model.embedded else [])
+    g = np.zeros(th.size)
+    for k in idx:
+        h = 1e-6 * max(abs(th[k]), 1.0)
+        up, down = th.copy(), th.copy()
+        up[k] += h
+        down[k] -= h
+        r_up = keep_out(model, up, airspeed_mps, wind_fraction).radius_m
+        r_down = keep_out(model, down, airspeed_mps, wind_fraction).radius_m
+        g[k] = (r_up - r_down) / (2.0 * h)
+    var = float(g @ cov @ g)
+    return math.sqrt(var) if math.isfinite(var) and var >= 0.0 else math.nan
 
 
 def steps_feasible(

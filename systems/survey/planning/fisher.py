@@ -56,9 +56,10 @@ from .common import (
     positions_along,
     route_of,
     sequences,
+    situation_covariance,
     step_points,
 )
-from .feasibility import KeepOut, keep_out, steps_feasible
+from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .moves import escape, holding_route
 
 FloatArray = NDArray[np.float64]
@@ -187,7 +188,7 @@ class FisherPlanner:
         if theta is None:
             return exploration_decision(situation, st)
         model = situation.model
-        keep = keep_out(model, theta, st.airspeed_mps, st.wind_fraction)
+        keep = planning_keep_out(model, theta, st, situation_covariance(situation))
         sigma = effective_sigma(model, theta, situation.samples)
         base = self.flown_normal(situation, theta)
         crb = crb_percent(model, theta, base, sigma)

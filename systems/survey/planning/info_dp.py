@@ -35,9 +35,10 @@ from .common import (
     Situation,
     exploration_decision,
     route_of,
+    situation_covariance,
     step_points,
 )
-from .feasibility import KeepOut, keep_out, steps_feasible
+from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .information import (
     NORMALISATIONS,
     PathStatistics,
@@ -137,7 +138,7 @@ class InformationPlanner:
         theta = situation.theta
         if theta is None:
             return exploration_decision(situation, st)
-        keep = keep_out(situation.model, theta, st.airspeed_mps, st.wind_fraction)
+        keep = planning_keep_out(situation.model, theta, st, situation_covariance(situation))
         flown = flown_path_statistics(situation, theta)
         routes: list[Route | None] = []
         total, states, escaped = 0.0, 0, False

@@ -58,8 +58,9 @@ from .common import (
     Situation,
     exploration_decision,
     rss,
+    situation_covariance,
 )
-from .feasibility import keep_out
+from .feasibility import planning_keep_out
 from .moves import holding_route, orbit_radius, round_centre, steer
 
 FloatArray = NDArray[np.float64]
@@ -161,7 +162,7 @@ class InvertedPlanner:
         theta = situation.theta
         if theta is None:
             return exploration_decision(situation, st)
-        keep = keep_out(situation.model, theta, st.airspeed_mps, st.wind_fraction)
+        keep = planning_keep_out(situation.model, theta, st, situation_covariance(situation))
         m = interchange(situation, theta)
         measures = {
             "lambda": m.lam,

@@ -87,10 +87,10 @@ def escape(fix: AircraftFix, settings: PlannerSettings, keep: KeepOut) -> Route:
 
 
 def orbit_radius(settings: PlannerSettings, keep: KeepOut) -> float:
-    """Radius of the inverted planner's orbit and of the holding loiter [m]: the keep-out
-    circle plus :data:`ORBIT_MARGIN_M`, and with a heading limit L at least the circle
+    """Radius of the inverted planner's orbit and of the holding loiter [m]: the (guarded)
+    keep-out circle plus :data:`ORBIT_MARGIN_M`, and with a heading limit L at least the circle
     whose chords of one step turn by L, step / (2 sin(L / 2))."""
-    r = keep.radius_m + ORBIT_MARGIN_M
+    r = keep.guarded_radius_m + ORBIT_MARGIN_M
     lim = settings.heading_limit_rad
     if lim is not None:
         r = max(r, settings.step_m / (2.0 * math.sin(0.5 * lim)))

@@ -13,7 +13,12 @@ from scipy.optimize import brentq
 from systems.survey.kinematic import G0, PointMassParams, derivatives
 from systems.survey.planning import make_planner
 from systems.survey.planning.common import PlannerSettings, step_points, turn_points
-from systems.survey.planning.feasibility import keep_out, steps_feasible
+from systems.survey.planning.feasibility import (
+    keep_out,
+    planning_keep_out,
+    radius_sigma_m,
+    steps_feasible,
+)
 from systems.wind import reference_vortex
 
 
@@ -134,3 +139,54 @@ def test_every_decision_respects_the_constraints_and_the_keep_out(name, limit, o
             courses = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0]))
             prev = np.r_[fix.course_rad, courses[:-1]]
             assert steps_feasible(rule, pts[:-1, 0], pts[:-1, 1], prev, courses, fix.t_s, st).all()
+
+
+@pytest.mark.parametrize("dpsi_deg", [30.0, -60.0, 0.0, 15.0])
+def test_a_roll_in_flies_on_before_the_same_turn(dpsi_deg):
+    """With a roll-in of T seconds the turn is the instant-bank turn moved by what T
+    seconds straight on along the old course do in the air (V T) and in the wind (w T),
+    with the point where the roll-in ends checked first."""
+    base = PlannerSettings(heading_limit_rad=math.radians(30.0))
+    slow = PlannerSettings(heading_limit_rad=math.radians(30.0), roll_in_s=7.0)
+    c0, wind = math.radians(40.0), (8.0, -15.0)
+    args = (np.array(100.0), np.array(-50.0), np.array(c0), np.array(c0 + math.radians(dpsi_deg)))
+    bn, be = turn_points(*args, *wind, base)
+    sn, se = turn_points(*args, *wind, slow)
+    dn = 45.0 * 7.0 * math.cos(c0) + wind[0] * 7.0
+    de = 45.0 * 7.0 * math.sin(c0) + wind[1] * 7.0
+    assert sn.shape == (4,) and bn.shape == (3,)
+    np.testing.assert_allclose([sn[0], se[0]], [100.0 + dn, -50.0 + de], atol=1e-9)
+    np.testing.assert_allclose(sn[1:], bn + dn, atol=1e-9)
+    np.testing.assert_allclose(se[1:], be + de, atol=1e-9)
+
+
+def test_the_guarded_keep_out_is_the_circle_grown_by_the_margin_in_the_isolated_field():
+    f = reference_vortex()
+    rule = keep_out(f.model(), f.theta(), 45.0, 2.0 / 3.0)
+    guarded = keep_out(f.model(), f.theta(), 45.0, 2.0 / 3.0, margin_m=100.0)
+    rng = np.random.default_rng(2)
+    n, e = rng.uniform(-1500, 1500, (2, 50_000))
+    r = np.hypot(n, e)
+    edge = np.abs(r - rule.radius_m - 100.0) < 1e-6
+    np.testing.assert_array_equal(
+        guarded.feasible(n, e)[~edge], (r >= rule.radius_m + 100.0)[~edge]
+    )
+    np.testing.assert_allclose(guarded.clearance_m(n, e), r - rule.radius_m - 100.0)
+
+
+def test_the_keep_out_radius_deviation_is_the_propagated_covariance():
+    """Isolated, beyond the core the radius is R = Rc (Vmax + sqrt(Vmax^2 - w^2)) / w:
+    dR/dRc = R / Rc and dR/dVmax = Rc (1 + Vmax / sqrt(Vmax^2 - w^2)) / w, by hand."""
+    f = reference_vortex()
+    m, th = f.model(), f.theta()
+    vmax, rc, w = th[0], th[1], 30.0
+    big_r = rc * (vmax + math.sqrt(vmax**2 - w**2)) / w
+    g = np.array([rc * (1.0 + vmax / math.sqrt(vmax**2 - w**2)) / w, big_r / rc, 0.0, 0.0])
+    cov = np.diag([0.5, 20.0, 30.0, 30.0]) ** 2
+    cov[0, 1] = cov[1, 0] = -0.6 * 0.5 * 20.0
+    want = math.sqrt(g @ cov @ g)
+    assert radius_sigma_m(m, th, cov, 45.0, 2.0 / 3.0) == pytest.approx(want, rel=1e-6)
+    st = PlannerSettings(keep_out_sigmas=1.0, keep_out_margin_m=100.0)
+    assert planning_keep_out(m, th, st, cov).margin_m == pytest.approx(100.0 + want, rel=1e-6)
+    assert planning_keep_out(m, th, st).margin_m == 100.0
+    assert math.isnan(radius_sigma_m(m, th, np.full((4, 4), np.nan), 45.0, 2.0 / 3.0))
