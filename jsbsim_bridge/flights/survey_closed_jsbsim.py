@@ -245,12 +245,17 @@ class RouteFlight:
         )
 
     def fix(self) -> AircraftFix:
-        """Where the aircraft is now: position, ground course, time."""
+        """Where the aircraft is now: position, ground course, time, bank."""
         b = self.craft.setup.bound
         n, e = self.craft.setup.frame.to_north_east(b.get("lat"), b.get("lon"))
         course = math.atan2(b.get("v_east") * FT_TO_M, b.get("v_north") * FT_TO_M)
         return AircraftFix(
-            agent=self.agent, north_m=n, east_m=e, course_rad=course, t_s=b.get("time")
+            agent=self.agent,
+            north_m=n,
+            east_m=e,
+            course_rad=course,
+            t_s=b.get("time"),
+            bank_rad=b.get("phi"),
         )
 
     def leg(self, start: int, status: str, cause: str) -> FlownLeg:

@@ -85,7 +85,7 @@ class KinematicFlyer:
         return self._k * self._dt
 
     def fixes(self) -> tuple[AircraftFix, ...]:
-        """Every aircraft's position, ground course and the time."""
+        """Every aircraft's position, ground course, bank and the time."""
         out = []
         t = self.t_s
         va = self._params.airspeed_mps
@@ -94,7 +94,12 @@ class KinematicFlyer:
             vn, ve = va * math.cos(y[2]) + wn, va * math.sin(y[2]) + we
             out.append(
                 AircraftFix(
-                    agent=agent, north_m=y[0], east_m=y[1], course_rad=math.atan2(ve, vn), t_s=t
+                    agent=agent,
+                    north_m=y[0],
+                    east_m=y[1],
+                    course_rad=math.atan2(ve, vn),
+                    t_s=t,
+                    bank_rad=y[3],
                 )
             )
         return tuple(out)

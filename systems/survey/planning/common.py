@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from systems.frames import LocalFrame
 from systems.survey.estimator import Estimate
+from systems.survey.guidance import DEFAULT_L1_M
 from systems.survey.kinematic import G0, SURVEY_AIRSPEED_MPS
 from systems.survey.measure import SAMPLE_RATE_HZ
 from systems.survey.paths import SURVEY_ALTITUDE_M, Waypoint
@@ -61,6 +62,51 @@ noise-free simulated data would otherwise make a bound or a likelihood ratio inf
 
 EXPLORATION_OFFSET_DEG = 45.0
 """The exploration leg aims this far off the presumed centre (see :func:`exploration_course`)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackerModel:
+    """The route follower the planners predict a route with (:mod:`.prediction`).
+
+    Parameters
+    ----------
+    l1_m
+        L1 distance [m] when it is fixed (``l1_period_s`` None): the kinematic point
+        mass's follower (200 m, :data:`systems.survey.guidance.DEFAULT_L1_M`).
+    l1_period_s
+        With a period T [s]: L1 = ``l1_damping`` T V_g / pi at the ground speed V_g,
+        clipped to ``l1_range_m`` (the JSBSim path pilot's schedule).
+    l1_damping, l1_range_m
+        The schedule's zeta and bounds [m].
+    exact_on_curves
+        The follower divides by the distance to its reference point, not L1
+        (:class:`systems.survey.guidance.PathTracker`).
+    bank_time_constant_s
+        First-order lag of the bank [s] (the point mass's 1 s).
+    dt_s
+        Euler step of the prediction [s].
+    """
+
+    l1_m: float = DEFAULT_L1_M
+    l1_period_s: float | None = None
+    l1_damping: float = 0.75
+    l1_range_m: tuple[float, float] = (100.0, 1000.0)
+    exact_on_curves: bool = False
+    bank_time_constant_s: float = 1.0
+    dt_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("l1_m", "bank_time_constant_s", "dt_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be positive, got {v}")
+        if self.l1_period_s is not None and not (
+            math.isfinite(self.l1_period_s) and self.l1_period_s > 0.0
+        ):
+            raise ValueError(f"l1_period_s must be positive, got {self.l1_period_s}")
+        lo, hi = self.l1_range_m
+        if not 0.0 < lo <= hi:
+            raise ValueError(f"l1_range_m must be 0 < low <= high, got {self.l1_range_m}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -104,6 +150,10 @@ class PlannerSettings:
         covariance (:func:`.feasibility.radius_sigma_m`), so that a poor early estimate
         keeps the aircraft as far out as its uncertainty says it may need to be. 0: the
         rule at the estimate alone (the kinematic study's setting).
+    tracker
+        The route follower that flies the routes (:class:`TrackerModel`): the planners
+        predict every route's flown track with it before they send it
+        (:mod:`.prediction`).
     """
 
     step_m: float = DEFAULT_STEP_M
@@ -118,6 +168,7 @@ class PlannerSettings:
     roll_in_s: float = 0.0
     keep_out_margin_m: float = 0.0
     keep_out_sigmas: float = 0.0
+    tracker: TrackerModel = field(default_factory=TrackerModel)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.step_m) and self.step_m > 0.0):
@@ -160,13 +211,15 @@ class PlannerSettings:
 
 @dataclass(frozen=True, kw_only=True)
 class AircraftFix:
-    """Where an aircraft is: position (north, east) [m], ground course [rad], time [s]."""
+    """Where an aircraft is: position (north, east) [m], ground course [rad], time [s],
+    and its bank [rad] (positive right wing down; where a predicted turn starts)."""
 
     agent: int
     north_m: float
     east_m: float
     course_rad: float
     t_s: float
+    bank_rad: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)

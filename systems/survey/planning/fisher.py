@@ -46,6 +46,7 @@ from systems.survey.estimator import percent_scales, stacked_jacobian
 from systems.wind import VortexModel
 
 from .common import (
+    AircraftFix,
     Decision,
     PlannerSettings,
     Route,
@@ -57,12 +58,19 @@ from .common import (
     route_of,
     sequences,
     situation_covariance,
+    step_offsets,
     step_points,
+    wrap_angle,
 )
 from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .moves import escape, holding_route
+from .prediction import route_is_safe
 
 FloatArray = NDArray[np.float64]
+
+Candidates = tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], FloatArray]
+"""One aircraft's candidate sequences: J^T J (L, p, p), end points north and east (L, N),
+feasible (L,), courses (L, N)."""
 
 DEFAULT_CRB_TARGET_PCT = 0.5
 """Stop when every parameter's predicted 1-sigma is below this [%]: 2 sigma is then 1 %,
@@ -147,9 +155,10 @@ class FisherPlanner:
 
     def candidate_normals(
         self, situation: Situation, theta: FloatArray, keep: KeepOut, agent: int
-    ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    ) -> Candidates:
         """For every sequence of one aircraft: J^T J of its planned samples (L, p, p), its
-        end points (L, N) north and east, and whether it is feasible (L,)."""
+        end points (L, N) north and east, whether it is feasible (L,) and its courses
+        (L, N)."""
         st = self.settings
         model = situation.model
         fix = situation.fixes[agent]
@@ -179,7 +188,7 @@ class FisherPlanner:
         p = model.size
         r = rows.reshape(p, 2, seq.shape[0], -1)
         jtj = np.einsum("iaLq,jaLq,Lq->Lij", r, r, w.reshape(seq.shape[0], -1), optimize=True)
-        return jtj, pn, pe, ok
+        return jtj, pn, pe, ok, seq
 
     def decide(self, situation: Situation) -> Decision:
         """Hold if the stop rule is met, else the team's D-optimal plan (module docstring)."""
@@ -204,8 +213,55 @@ class FisherPlanner:
         cands = [
             self.candidate_normals(situation, theta, keep, a) for a in range(len(situation.fixes))
         ]
+        # The team's choice, then each aircraft's route flown on the prediction
+        # (:mod:`.prediction`): a route that is not safe has every sequence with its first
+        # course struck out, and the team chooses again; an aircraft left with none escapes.
+        for _ in range(step_offsets(st).size * len(cands) + 1):
+            choice, scores, best_score = self._choose(base, cands)
+            unsafe = [
+                a
+                for a, fix in enumerate(situation.fixes)
+                if choice[a] is not None
+                and not route_is_safe(fix, self._route(fix, cands[a], choice[a]), keep, st)
+            ]
+            if not unsafe:
+                break
+            for a in unsafe:
+                ok, seq = cands[a][3], cands[a][4]
+                ok &= np.abs(wrap_angle(seq[:, 0] - seq[choice[a], 0])) > 1e-9
+        routes: list[Route | None] = []
+        escaped = False
+        for a, fix in enumerate(situation.fixes):
+            i = choice[a]
+            if i is None or a in unsafe:
+                routes.append(escape(fix, st, keep))
+                escaped = True
+            else:
+                routes.append(self._route(fix, cands[a], i))
+        all_scores = np.concatenate(scores) if scores else np.empty(0)
+        return Decision(
+            routes=tuple(routes),
+            kind="escape" if escaped else "plan",
+            score=best_score,
+            candidates=int(all_scores.size),
+            keep_out_m=keep.radius_m,
+            measures=measures,
+            scores=all_scores,
+        )
+
+    def _route(self, fix: AircraftFix, cand: Candidates, i: int) -> Route:
+        """The route of sequence ``i`` of an aircraft's candidates."""
+        return route_of(fix.agent, cand[1][i], cand[2][i], self.settings)
+
+    def _choose(
+        self, base: FloatArray, cands: list[Candidates]
+    ) -> tuple[list[int | None], list[FloatArray], float]:
+        """The team's D-optimal choice among the feasible sequences (module docstring):
+        each aircraft's sequence index (None: none feasible), every score evaluated and
+        the best."""
+        st = self.settings
         choice: list[int | None] = []
-        for jtj, _, _, ok in cands:
+        for jtj, _, _, ok, _ in cands:
             idx = np.flatnonzero(ok)
             straight = jtj.shape[0] // 2 if st.heading_limit_rad is not None else 0
             choice.append(None if idx.size == 0 else (straight if ok[straight] else int(idx[0])))
@@ -218,7 +274,7 @@ class FisherPlanner:
         scores: list[FloatArray] = []
         best_score = -math.inf
         for _ in range(TEAM_ROUNDS if len(cands) > 1 else 1):
-            for a, (jtj, _, _, ok) in enumerate(cands):
+            for a, (jtj, _, _, ok, _) in enumerate(cands):
                 if choice[a] is None:
                     continue
                 rest = team - contribution(a)
@@ -228,23 +284,4 @@ class FisherPlanner:
                 choice[a] = int(np.argmax(ld))
                 best_score = float(ld[choice[a]])
                 team = rest + contribution(a)
-        routes: list[Route | None] = []
-        escaped = False
-        for a, fix in enumerate(situation.fixes):
-            i = choice[a]
-            if i is None:
-                routes.append(escape(fix, st, keep))
-                escaped = True
-            else:
-                _, pn, pe, _ = cands[a]
-                routes.append(route_of(fix.agent, pn[i], pe[i], st))
-        all_scores = np.concatenate(scores) if scores else np.empty(0)
-        return Decision(
-            routes=tuple(routes),
-            kind="escape" if escaped else "plan",
-            score=best_score,
-            candidates=int(all_scores.size),
-            keep_out_m=keep.radius_m,
-            measures=measures,
-            scores=all_scores,
-        )
+        return choice, scores, best_score

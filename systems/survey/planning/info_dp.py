@@ -36,7 +36,9 @@ from .common import (
     exploration_decision,
     route_of,
     situation_covariance,
+    step_offsets,
     step_points,
+    wrap_angle,
 )
 from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .information import (
@@ -50,6 +52,7 @@ from .information import (
 )
 from .lattice import StageCost, dp_plan
 from .moves import escape
+from .prediction import route_is_safe
 
 
 def centre_distances(
@@ -171,13 +174,43 @@ class InformationPlanner:
         flown: PathStatistics,
         keep: KeepOut,
     ) -> tuple[Route, float, int]:
-        plan = dp_plan(
-            north0=fix.north_m,
-            east0=fix.east_m,
-            course0=fix.course_rad,
-            settings=self.settings,
-            stage_cost=self.stage_cost(situation, theta, flown, keep, fix.t_s),
-        )
-        if not math.isfinite(plan.cost):
-            return escape(fix, self.settings, keep), math.inf, plan.states
-        return route_of(fix.agent, plan.north, plan.east, self.settings), plan.cost, plan.states
+        """The best plan whose predicted flown track is safe (:mod:`.prediction`): each
+        plan that is not has its first course struck out and the lattice is searched
+        again; the escape when no first course is left."""
+        cost = self.stage_cost(situation, theta, flown, keep, fix.t_s)
+        banned: list[float] = []
+        states = 0
+        for _ in range(step_offsets(self.settings).size):
+            plan = dp_plan(
+                north0=fix.north_m,
+                east0=fix.east_m,
+                course0=fix.course_rad,
+                settings=self.settings,
+                stage_cost=_striking(cost, banned),
+            )
+            states += plan.states
+            if not math.isfinite(plan.cost):
+                break
+            route = route_of(fix.agent, plan.north, plan.east, self.settings)
+            if route_is_safe(fix, route, keep, self.settings):
+                return route, plan.cost, states
+            banned.append(float(plan.courses[0]))
+        return escape(fix, self.settings, keep), math.inf, states
+
+
+def _striking(cost: StageCost, banned: list[float]) -> StageCost:
+    """``cost`` with the first steps along the ``banned`` courses made infeasible."""
+    if not banned:
+        return cost
+    struck = np.asarray(banned)
+
+    def out(
+        north: np.ndarray, east: np.ndarray, prev: np.ndarray, course: np.ndarray, depth: int
+    ) -> np.ndarray:
+        c = cost(north, east, prev, course, depth)
+        if depth == 0:
+            hit = np.abs(wrap_angle(np.asarray(course)[..., None] - struck)) < 1e-9
+            c = np.where(hit.any(axis=-1), math.inf, c)
+        return c
+
+    return out

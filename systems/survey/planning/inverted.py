@@ -61,7 +61,7 @@ from .common import (
     situation_covariance,
 )
 from .feasibility import planning_keep_out
-from .moves import holding_route, orbit_radius, round_centre, steer
+from .moves import holding_route, orbit_radius, round_centre, safe_steer
 
 FloatArray = NDArray[np.float64]
 
@@ -182,7 +182,7 @@ class InvertedPlanner:
         desired = round_centre(keep, radius, st.step_m)
         routes, feasible = [], True
         for fix in situation.fixes:
-            route, ok = steer(fix, st, keep, desired)
+            route, ok = safe_steer(fix, st, keep, desired)
             routes.append(route)
             feasible &= ok
         return Decision(

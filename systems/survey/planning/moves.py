@@ -5,8 +5,8 @@ desired one among the step's options (with a heading limit: the desired change c
 to the limit first, then the five options), the first that keeps the step and the turn
 onto it feasible (:func:`.feasibility.steps_feasible`); when none does, the one whose
 turn and step stay farthest beyond the keep-out circle. The inverted planner steers towards the
-estimated centre and then round it; every planner escapes with it when no plan of its
-own is feasible.
+estimated centre and then round it. Every planner escapes (:func:`escape`) when no plan of
+its own is safe (:mod:`.prediction`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from .common import (
     wrap_angle,
 )
 from .feasibility import KeepOut, steps_clearance, steps_feasible
+from .prediction import WAY_OUT_OPENING_RAD, predicted_clearance, route_is_safe
 
 FloatArray = NDArray[np.float64]
 
@@ -38,16 +39,20 @@ DesiredCourse = Callable[[float, float, float, float], float]
 
 
 def steer(
-    fix: AircraftFix, settings: PlannerSettings, keep: KeepOut, desired: DesiredCourse
+    fix: AircraftFix,
+    settings: PlannerSettings,
+    keep: KeepOut,
+    desired: DesiredCourse,
+    banned: tuple[float, ...] = (),
 ) -> tuple[Route, bool]:
     """A route of ``horizon`` steps steered towards ``desired``; also whether every step
-    was feasible."""
+    was feasible. ``banned``: courses the first step may not take [rad]."""
     n, e, c, t = fix.north_m, fix.east_m, fix.course_rad, fix.t_s
     lim = settings.heading_limit_rad
     off = step_offsets(settings)
     out_n, out_e = [], []
     all_ok = True
-    for _ in range(settings.horizon):
+    for depth in range(settings.horizon):
         want = desired(n, e, c, t)
         change = float(wrap_angle(want - c))
         if lim is None:
@@ -58,6 +63,9 @@ def steer(
             options = c + off
         cand = np.r_[first, options[np.argsort(np.abs(wrap_angle(options - want)), kind="stable")]]
         ok = steps_feasible(keep, n, e, np.full(cand.shape, c), cand, t, settings)
+        if depth == 0 and banned:
+            hit = np.abs(wrap_angle(cand[:, None] - np.asarray(banned)[None, :])) < 1e-9
+            ok &= ~hit.any(axis=1)
         if ok.any():
             pick = cand[int(np.argmax(ok))]
         else:
@@ -71,6 +79,24 @@ def steer(
     return route_of(fix.agent, out_n, out_e, settings), all_ok
 
 
+def safe_steer(
+    fix: AircraftFix, settings: PlannerSettings, keep: KeepOut, desired: DesiredCourse
+) -> tuple[Route, bool]:
+    """:func:`steer`, its route flown on the prediction (:mod:`.prediction`): a route
+    that is not safe has its first course struck out and is steered again, until one is
+    safe (True) or no feasible first course is left (the escape, False)."""
+    banned: list[float] = []
+    for _ in range(step_offsets(settings).size + 1):
+        route, ok = steer(fix, settings, keep, desired, tuple(banned))
+        if not ok:
+            break
+        if route_is_safe(fix, route, keep, settings):
+            return route, True
+        w = route.waypoints[0]
+        banned.append(math.atan2(w.east_m - fix.east_m, w.north_m - fix.north_m))
+    return escape(fix, settings, keep), False
+
+
 def away_from(keep: KeepOut) -> DesiredCourse:
     """The desired course of the escape: straight away from the estimated centre."""
 
@@ -82,8 +108,49 @@ def away_from(keep: KeepOut) -> DesiredCourse:
 
 
 def escape(fix: AircraftFix, settings: PlannerSettings, keep: KeepOut) -> Route:
-    """The move that gains most distance from the estimated core."""
-    return steer(fix, settings, keep, away_from(keep))[0]
+    """The move that gains most distance from the estimated core: the first of
+    :func:`escape_routes` whose predicted track is safe (:mod:`.prediction`), else the
+    one whose predicted track stays farthest beyond the keep-out circle. Gentlest first,
+    because a bank held costs the AFC airframe its air (``docs/planners.md``)."""
+    routes = escape_routes(fix, settings, keep)
+    for route in routes:
+        if route_is_safe(fix, route, keep, settings):
+            return route
+    clear = [predicted_clearance(fix, r, keep, settings) for r in routes]
+    return routes[int(np.argmax(clear))]
+
+
+def escape_routes(fix: AircraftFix, settings: PlannerSettings, keep: KeepOut) -> list[Route]:
+    """The escape's candidates, gentlest first, each ``horizon`` steps of the lattice
+    (:func:`steer`: the distance and heading constraints hold): steered straight away
+    from the estimated centre; then turning to either side by ``d`` per step until the
+    course no longer closes on the estimated centre, then straight on, for ``d`` each
+    positive course option up to the heading limit (without one: 30, 60 and 90 deg,
+    90 deg a step beyond what 25 deg of bank turns in 400 m, 52 deg)."""
+    lim = settings.heading_limit_rad
+    off = step_offsets(settings)
+    top = lim if lim is not None else 0.5 * math.pi
+    turns = sorted({float(d) for d in off if 1e-9 < d <= top + 1e-9})
+    routes = [steer(fix, settings, keep, away_from(keep))[0]]
+    for d in turns:
+        for side in (1.0, -1.0):
+            routes.append(steer(fix, settings, keep, turning(keep, side * d))[0])
+    return routes
+
+
+def turning(keep: KeepOut, per_step: float) -> DesiredCourse:
+    """The desired course of an escape turn: ``per_step`` [rad] more than the present
+    course (positive: to the right) while it closes on the estimated centre, then the
+    present course (:data:`.prediction.WAY_OUT_OPENING_RAD`)."""
+
+    def desired(n: float, e: float, c: float, t: float) -> float:
+        cn, ce = keep.model.centre(keep.theta, t)
+        outward = math.atan2(e - ce, n - cn)
+        if abs(float(wrap_angle(c - outward))) <= WAY_OUT_OPENING_RAD:
+            return c
+        return c + per_step
+
+    return desired
 
 
 def orbit_radius(settings: PlannerSettings, keep: KeepOut) -> float:

@@ -1,0 +1,258 @@
+"""Where an aircraft sent along a route will fly: the planners' check of the flown track.
+
+A planned route is a polyline of corners; the aircraft does not fly the corners. Its
+route follower (the L1 law, :mod:`systems.survey.guidance`) cuts them, its bank builds
+up at a finite rate, and it turns at most at its bank limit, so a course change of 90
+deg or more (which a planner without a heading limit may ask for at every step) takes
+it hundreds of metres off the polyline. A step whose corners all lie outside the
+keep-out can therefore still take the aircraft into it. The planners do not send a route
+on the strength of its corners alone: :func:`route_is_safe` flies it first, on the model
+the planners have of the aircraft, in the estimated wind, and checks the flown track:
+
+1. **the route**: the point mass of :mod:`systems.survey.kinematic` (constant airspeed,
+   heading turned by banking, d chi/dt = g tan(phi) / V) following the route from where
+   the aircraft is with the follower's own law (:class:`TrackerModel`: its L1 distance,
+   fixed or scheduled with the ground speed as the JSBSim path pilot's is), its bank
+   lagging the command (a first-order lag, rate-limited to the bank limit over the
+   settings' ``roll_in_s``; the aircraft's present bank is where it starts), integrated
+   by Euler steps of :attr:`TrackerModel.dt_s` in the estimated wind;
+2. **a way out at its end**: from the end of the route the aircraft turns at its bank
+   limit until its course no longer closes on the estimated centre; the route is safe
+   only if that turn is, to one side or the other. Every plan is flown only for one step
+   before the planner replans (the next estimate), but the aircraft must not be left,
+   at the end of what it was sent along, where no turn gets it out: at the next decision
+   a plan that turns away is then always there to be found.
+
+Every predicted point must satisfy the planning keep-out (:mod:`.feasibility`, with its
+guards). A planner tries its plans best first and sends the first that is safe; when
+none is, the escape (:func:`.moves.escape`): the gentlest of its turning routes that is
+safe, or the one whose predicted track stays farthest out (:func:`predicted_clearance`).
+
+Costs: a route of four or five steps is about 90 Euler steps of 0.5 s, a way out up to
+80 more a side: about 1 ms in Python (``docs/planners.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from systems.survey.guidance import PathTracker
+from systems.survey.kinematic import G0
+from systems.wind import VortexModel
+
+from .common import AircraftFix, PlannerSettings, Route, TrackerModel, wrap_angle
+from .feasibility import KeepOut
+
+FloatArray = NDArray[np.float64]
+
+WAY_OUT_OPENING_RAD = math.radians(80.0)
+"""The way-out turn ends when the ground course is within this of the outward bearing
+from the estimated centre: the aircraft no longer closes on the centre (a straight line
+that has passed its point of closest approach only opens), with 10 deg to spare."""
+
+WindFunction = Callable[[float, float, float], tuple[float, float]]
+"""wind(north, east, t) -> (north, east) [m/s]."""
+
+
+def estimated_wind(model: VortexModel, theta: FloatArray) -> WindFunction:
+    """The estimated field at a point, on plain floats (the prediction's inner loop)."""
+    vmax, rc = float(theta[0]), float(theta[1])
+    strength = 2.0 * model.sense * vmax * rc
+    rc2 = rc * rc
+    bn = be = 0.0
+    if model.embedded:
+        vb, beta = float(theta[model.index("vb")]), float(theta[model.index("beta")])
+        bn, be = vb * math.cos(beta), vb * math.sin(beta)
+    x0, y0 = float(theta[2]), float(theta[3])
+    vx = vy = 0.0
+    if model.drift:
+        i = model.index("vx")
+        vx, vy = float(theta[i]), float(theta[i + 1])
+    t_ref = model.t_ref
+
+    def wind(north: float, east: float, t: float) -> tuple[float, float]:
+        tau = t - t_ref
+        dx = north - x0 - vx * tau
+        dy = east - y0 - vy * tau
+        k = strength / (rc2 + dx * dx + dy * dy)
+        return k * dy + bn, be - k * dx
+
+    return wind
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class FlownPrediction:
+    """A predicted track: points (north, east) [m] at times t [s], and the state at its
+    end (air heading chi and bank phi [rad])."""
+
+    north: FloatArray
+    east: FloatArray
+    t: FloatArray
+    chi: float
+    phi: float
+
+
+class _PointMass:
+    """The predicted aircraft: state, and one Euler step under a bank command."""
+
+    def __init__(
+        self, fix: AircraftFix, wind: WindFunction, st: PlannerSettings, model: TrackerModel
+    ) -> None:
+        va = st.airspeed_mps
+        self.n, self.e, self.t = fix.north_m, fix.east_m, fix.t_s
+        wn, we = wind(self.n, self.e, self.t)
+        # The air heading that makes good the fix's course in the wind there.
+        c = fix.course_rad
+        cross = -wn * math.sin(c) + we * math.cos(c)
+        self.chi = c - math.asin(max(min(cross / va, 1.0), -1.0))
+        self.phi = max(min(fix.bank_rad, st.bank_limit_rad), -st.bank_limit_rad)
+        self.wind = wind
+        self.va = va
+        self.lim = st.bank_limit_rad
+        self.rate = st.bank_limit_rad / st.roll_in_s if st.roll_in_s > 0.0 else math.inf
+        self.tau = model.bank_time_constant_s
+        self.dt = model.dt_s
+        self.decay = 1.0 - math.exp(-self.dt / self.tau)
+        self.vn = self.ve = 0.0
+        self.velocity()
+
+    def velocity(self) -> tuple[float, float]:
+        wn, we = self.wind(self.n, self.e, self.t)
+        self.vn = self.va * math.cos(self.chi) + wn
+        self.ve = self.va * math.sin(self.chi) + we
+        return self.vn, self.ve
+
+    def step(self, bank_cmd: float) -> None:
+        """One step of ``dt`` under a constant bank command: the bank's lag solved
+        exactly (rate-limited), the heading turned at the step's mean bank, the position
+        moved along the mid-step heading in the wind at the step's start (second order
+        in dt where the command holds)."""
+        cmd = max(min(bank_cmd, self.lim), -self.lim)
+        dt = self.dt
+        change = (cmd - self.phi) * self.decay
+        reach = self.rate * dt
+        phi = self.phi + max(min(change, reach), -reach)
+        dchi = G0 * math.tan(0.5 * (self.phi + phi)) / self.va * dt
+        wn, we = self.wind(self.n, self.e, self.t)
+        mid = self.chi + 0.5 * dchi
+        self.n += (self.va * math.cos(mid) + wn) * dt
+        self.e += (self.va * math.sin(mid) + we) * dt
+        self.chi += dchi
+        self.phi = phi
+        self.t += dt
+        self.velocity()
+
+
+def predict_route(
+    fix: AircraftFix,
+    route: Route,
+    wind: WindFunction,
+    settings: PlannerSettings,
+) -> tuple[FlownPrediction, AircraftFix]:
+    """The track flown along ``route`` from ``fix`` (module docstring, part 1) and the fix
+    at its end (where the follower has passed the last waypoint, or a time limit: the
+    route's length at half the airspeed, and a minute)."""
+    tm = settings.tracker
+    pm = _PointMass(fix, wind, settings, tm)
+    wp = route.array()
+    try:
+        tracker = PathTracker(
+            np.r_[fix.north_m, wp[:, 0]],
+            np.r_[fix.east_m, wp[:, 1]],
+            l1_m=tm.l1_m,
+            bank_limit_rad=settings.bank_limit_rad,
+            exact_on_curves=tm.exact_on_curves,
+        )
+    except ValueError:  # every waypoint where the aircraft is
+        return _prediction([pm.n], [pm.e], [pm.t], pm), _fix_of(fix.agent, pm)
+    steps = int((2.0 * tracker.length_m / settings.airspeed_mps + 60.0) / tm.dt_s)
+    lo, hi = tm.l1_range_m
+    scale = tm.l1_damping * tm.l1_period_s / math.pi if tm.l1_period_s is not None else None
+    ns, es, ts = [pm.n], [pm.e], [pm.t]
+    for _ in range(steps):
+        if scale is not None:
+            tracker.l1_m = min(max(scale * math.hypot(pm.vn, pm.ve), lo), hi)
+        bank, _, _, done = tracker.update(pm.n, pm.e, pm.vn, pm.ve, pm.va)
+        if done:
+            break
+        pm.step(bank)
+        ns.append(pm.n)
+        es.append(pm.e)
+        ts.append(pm.t)
+    return _prediction(ns, es, ts, pm), _fix_of(fix.agent, pm)
+
+
+def predict_way_out(
+    fix: AircraftFix,
+    keep: KeepOut,
+    wind: WindFunction,
+    settings: PlannerSettings,
+    side: int,
+) -> FlownPrediction:
+    """The turn at the bank limit to ``side`` (+1 right, -1 left) from ``fix`` until the
+    ground course no longer closes on the estimated centre (:data:`WAY_OUT_OPENING_RAD`;
+    module docstring, part 2)."""
+    pm = _PointMass(fix, wind, settings, settings.tracker)
+    bank = settings.bank_limit_rad
+    omega = G0 * math.tan(bank) / settings.airspeed_mps
+    steps = int((2.0 * math.pi / omega + 2.0 * settings.roll_in_s + 10.0) / pm.dt)
+    ns, es, ts = [pm.n], [pm.e], [pm.t]
+    centre = keep.model.centre
+    for _ in range(steps):
+        cn, ce = centre(keep.theta, pm.t)
+        outward = math.atan2(pm.e - float(ce), pm.n - float(cn))
+        if abs(float(wrap_angle(math.atan2(pm.ve, pm.vn) - outward))) <= WAY_OUT_OPENING_RAD:
+            break
+        pm.step(side * bank)
+        ns.append(pm.n)
+        es.append(pm.e)
+        ts.append(pm.t)
+    return _prediction(ns, es, ts, pm)
+
+
+def route_is_safe(fix: AircraftFix, route: Route, keep: KeepOut, settings: PlannerSettings) -> bool:
+    """Whether the track predicted along ``route``, and a way out at its end to one side
+    or the other, stay feasible (module docstring)."""
+    wind = estimated_wind(keep.model, keep.theta)
+    flown, end = predict_route(fix, route, wind, settings)
+    if not bool(keep.feasible(flown.north, flown.east, flown.t).all()):
+        return False
+    for side in (1, -1):
+        out = predict_way_out(end, keep, wind, settings, side)
+        if bool(keep.feasible(out.north, out.east, out.t).all()):
+            return True
+    return False
+
+
+def predicted_clearance(
+    fix: AircraftFix, route: Route, keep: KeepOut, settings: PlannerSettings
+) -> float:
+    """The least distance beyond the keep-out circle [m] of the track predicted along
+    ``route`` (negative: inside): how the escape ranks routes none of which is safe."""
+    wind = estimated_wind(keep.model, keep.theta)
+    flown, _ = predict_route(fix, route, wind, settings)
+    return float(keep.clearance_m(flown.north, flown.east, flown.t).min())
+
+
+def _prediction(
+    ns: list[float], es: list[float], ts: list[float], pm: _PointMass
+) -> FlownPrediction:
+    return FlownPrediction(
+        north=np.asarray(ns), east=np.asarray(es), t=np.asarray(ts), chi=pm.chi, phi=pm.phi
+    )
+
+
+def _fix_of(agent: int, pm: _PointMass) -> AircraftFix:
+    return AircraftFix(
+        agent=agent,
+        north_m=pm.n,
+        east_m=pm.e,
+        course_rad=math.atan2(pm.ve, pm.vn),
+        t_s=pm.t,
+        bank_rad=pm.phi,
+    )
