@@ -76,10 +76,14 @@ def check_constraints(
     decision: Decision, fixes: Sequence[AircraftFix], settings: PlannerSettings
 ) -> None:
     """A planned decision moves every aircraft ``step_m`` per step from where it is, and
-    turns at most the heading limit per step (the first step from its present course)."""
+    turns at most the heading limit per step (the first step from its present course);
+    an escape may keep an aircraft on the route it flies (None), which was checked when
+    it was sent."""
     assert decision.kind in ("plan", "escape")
     for route, fix in zip(decision.routes, fixes, strict=True):
-        assert route is not None
+        if route is None:
+            assert decision.kind == "escape"
+            continue
         pts = np.r_[[[fix.north_m, fix.east_m]], route.array()]
         legs = np.diff(pts, axis=0)
         np.testing.assert_allclose(np.hypot(legs[:, 0], legs[:, 1]), settings.step_m, rtol=1e-9)

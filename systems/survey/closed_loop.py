@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -360,6 +360,7 @@ def run_closed_loop(
     records: list[UpdateRecord] = []
 
     fallback = "exploration"
+    present: list[Route | None] = [None] * len(starts)
 
     def decide(fixes: tuple[AircraftFix, ...]) -> tuple[Decision, float]:
         situation = Situation(
@@ -373,9 +374,15 @@ def run_closed_loop(
             distance_m=distance,
             budget_m=settings.budget_m,
             fresh=fallback == "",
+            routes=tuple(present),
         )
         t0 = timer() if timer is not None else math.nan
         d = planner.decide(situation)
+        for i, route in enumerate(d.routes[: len(present)]):
+            if route is not None and route.waypoints:
+                # What the flyer flies: from where the aircraft is, through the waypoints.
+                here = replace(route.waypoints[0], north_m=fixes[i].north_m, east_m=fixes[i].east_m)
+                present[i] = replace(route, waypoints=(here, *route.waypoints))
         return d, ((timer() - t0) * 1e3 if timer is not None else math.nan)
 
     decision, ms = decide(starts)

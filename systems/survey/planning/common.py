@@ -268,6 +268,11 @@ class Situation:
     fresh
         Whether ``theta`` is this update's fit (False when the fit failed and the
         previous estimate was kept, or before any).
+    routes
+        The polyline each aircraft is flying: from where it was when it got its last
+        route, through that route's waypoints (empty before the first decision). An
+        escape keeps it when nothing new is safe and its rest still is
+        (:func:`.moves.escape`).
     """
 
     fixes: tuple[AircraftFix, ...]
@@ -280,6 +285,12 @@ class Situation:
     distance_m: float = 0.0
     budget_m: float = math.inf
     fresh: bool = False
+    routes: tuple[Route | None, ...] = ()
+
+    def present_route(self, agent_index: int) -> Route | None:
+        """The route aircraft ``agent_index`` (its index in ``fixes``) is flying, None
+        if none."""
+        return self.routes[agent_index] if agent_index < len(self.routes) else None
 
     @property
     def t_s(self) -> float:

@@ -234,7 +234,7 @@ class FisherPlanner:
         for a, fix in enumerate(situation.fixes):
             i = choice[a]
             if i is None or a in unsafe:
-                routes.append(escape(fix, st, keep))
+                routes.append(escape(fix, st, keep, situation.present_route(a)))
                 escaped = True
             else:
                 routes.append(self._route(fix, cands[a], i))

@@ -145,8 +145,8 @@ class InformationPlanner:
         flown = flown_path_statistics(situation, theta)
         routes: list[Route | None] = []
         total, states, escaped = 0.0, 0, False
-        for fix in situation.fixes:
-            route, cost, n = self._plan_one(fix, situation, theta, flown, keep)
+        for i, fix in enumerate(situation.fixes):
+            route, cost, n = self._plan_one(fix, situation, theta, flown, keep, i)
             routes.append(route)
             states += n
             if math.isfinite(cost):
@@ -173,10 +173,12 @@ class InformationPlanner:
         theta: np.ndarray,
         flown: PathStatistics,
         keep: KeepOut,
-    ) -> tuple[Route, float, int]:
+        index: int = 0,
+    ) -> tuple[Route | None, float, int]:
         """The best plan whose predicted flown track is safe (:mod:`.prediction`): each
         plan that is not has its first course struck out and the lattice is searched
-        again; the escape when no first course is left."""
+        again; the escape when no first course is left (None: keep flying the
+        present route, :func:`.moves.escape`)."""
         cost = self.stage_cost(situation, theta, flown, keep, fix.t_s)
         banned: list[float] = []
         states = 0
@@ -195,7 +197,8 @@ class InformationPlanner:
             if route_is_safe(fix, route, keep, self.settings):
                 return route, plan.cost, states
             banned.append(float(plan.courses[0]))
-        return escape(fix, self.settings, keep), math.inf, states
+        present = situation.present_route(index)
+        return escape(fix, self.settings, keep, present), math.inf, states
 
 
 def _striking(cost: StageCost, banned: list[float]) -> StageCost:

@@ -181,8 +181,8 @@ class InvertedPlanner:
         radius = orbit_radius(st, keep)
         desired = round_centre(keep, radius, st.step_m)
         routes, feasible = [], True
-        for fix in situation.fixes:
-            route, ok = safe_steer(fix, st, keep, desired)
+        for i, fix in enumerate(situation.fixes):
+            route, ok = safe_steer(fix, st, keep, desired, situation.present_route(i))
             routes.append(route)
             feasible &= ok
         return Decision(

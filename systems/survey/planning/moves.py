@@ -26,7 +26,12 @@ from .common import (
     wrap_angle,
 )
 from .feasibility import KeepOut, steps_clearance, steps_feasible
-from .prediction import WAY_OUT_OPENING_RAD, predicted_clearance, route_is_safe
+from .prediction import (
+    WAY_OUT_OPENING_RAD,
+    predicted_violation,
+    remaining_route,
+    route_is_safe,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -80,11 +85,16 @@ def steer(
 
 
 def safe_steer(
-    fix: AircraftFix, settings: PlannerSettings, keep: KeepOut, desired: DesiredCourse
-) -> tuple[Route, bool]:
+    fix: AircraftFix,
+    settings: PlannerSettings,
+    keep: KeepOut,
+    desired: DesiredCourse,
+    present: Route | None = None,
+) -> tuple[Route | None, bool]:
     """:func:`steer`, its route flown on the prediction (:mod:`.prediction`): a route
     that is not safe has its first course struck out and is steered again, until one is
-    safe (True) or no feasible first course is left (the escape, False)."""
+    safe (True) or no feasible first course is left (the escape from ``present``,
+    False)."""
     banned: list[float] = []
     for _ in range(step_offsets(settings).size + 1):
         route, ok = steer(fix, settings, keep, desired, tuple(banned))
@@ -94,7 +104,7 @@ def safe_steer(
             return route, True
         w = route.waypoints[0]
         banned.append(math.atan2(w.east_m - fix.east_m, w.north_m - fix.north_m))
-    return escape(fix, settings, keep), False
+    return escape(fix, settings, keep, present), False
 
 
 def away_from(keep: KeepOut) -> DesiredCourse:
@@ -107,17 +117,26 @@ def away_from(keep: KeepOut) -> DesiredCourse:
     return desired
 
 
-def escape(fix: AircraftFix, settings: PlannerSettings, keep: KeepOut) -> Route:
-    """The move that gains most distance from the estimated core: the first of
-    :func:`escape_routes` whose predicted track is safe (:mod:`.prediction`), else the
-    one whose predicted track stays farthest beyond the keep-out circle. Gentlest first,
-    because a bank held costs the AFC airframe its air (``docs/planners.md``)."""
+def escape(
+    fix: AircraftFix,
+    settings: PlannerSettings,
+    keep: KeepOut,
+    present: Route | None = None,
+) -> Route | None:
+    """The move when no plan is safe (:mod:`.prediction`): keep flying the ``present``
+    route (None returned) if the rest of it is still safe; else the first of
+    :func:`escape_routes` that is safe; else the one that breaks the rule least
+    (:func:`.prediction.predicted_violation`). Gentlest first, because a bank held costs
+    the AFC airframe its air (``docs/planners.md``)."""
+    rest = None if present is None else remaining_route(present, fix)
+    if rest is not None and route_is_safe(fix, rest, keep, settings):
+        return None
     routes = escape_routes(fix, settings, keep)
     for route in routes:
         if route_is_safe(fix, route, keep, settings):
             return route
-    clear = [predicted_clearance(fix, r, keep, settings) for r in routes]
-    return routes[int(np.argmax(clear))]
+    worst = [predicted_violation(fix, r, keep, settings) for r in routes]
+    return routes[min(range(len(routes)), key=worst.__getitem__)]
 
 
 def escape_routes(fix: AircraftFix, settings: PlannerSettings, keep: KeepOut) -> list[Route]:

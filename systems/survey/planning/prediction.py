@@ -25,8 +25,11 @@ the planners have of the aircraft, in the estimated wind, and checks the flown t
 
 Every predicted point must satisfy the planning keep-out (:mod:`.feasibility`, with its
 guards). A planner tries its plans best first and sends the first that is safe; when
-none is, the escape (:func:`.moves.escape`): the gentlest of its turning routes that is
-safe, or the one whose predicted track stays farthest out (:func:`predicted_clearance`).
+none is, the escape (:func:`.moves.escape`): the rest of the route the aircraft is
+flying if it is still safe at the new estimate (it was when it was sent, and with an
+unchanged estimate it still is: what the way out at its end guarantees), else the gentlest
+of its turning routes that is safe, else the one that breaks the rule least
+(:func:`predicted_violation`).
 
 Costs: a route of four or five steps is about 90 Euler steps of 0.5 s, a way out up to
 80 more a side: about 1 ms in Python (``docs/planners.md``).
@@ -229,14 +232,34 @@ def route_is_safe(fix: AircraftFix, route: Route, keep: KeepOut, settings: Plann
     return False
 
 
-def predicted_clearance(
+def predicted_violation(
     fix: AircraftFix, route: Route, keep: KeepOut, settings: PlannerSettings
-) -> float:
-    """The least distance beyond the keep-out circle [m] of the track predicted along
-    ``route`` (negative: inside): how the escape ranks routes none of which is safe."""
+) -> tuple[float, float]:
+    """How far the track predicted along ``route`` breaks the rule: the time it spends at
+    infeasible points [s], and the least distance from the estimated centre [m] with
+    the sign reversed (smaller is better in both): how the escape ranks routes none of
+    which is safe. Time first, because in a bulk flow the infeasible region is no
+    circle: a track may pass close to the centre on the side where the bulk opposes the
+    rotation and be feasible all along."""
     wind = estimated_wind(keep.model, keep.theta)
     flown, _ = predict_route(fix, route, wind, settings)
-    return float(keep.clearance_m(flown.north, flown.east, flown.t).min())
+    bad = ~np.asarray(keep.feasible(flown.north, flown.east, flown.t))
+    r = keep.clearance_m(flown.north, flown.east, flown.t) + keep.guarded_radius_m
+    return float(bad.sum()) * settings.tracker.dt_s, -float(np.min(r))
+
+
+def remaining_route(flying: Route, fix: AircraftFix) -> Route | None:
+    """The part of the polyline ``flying`` (its first point where the aircraft got the
+    route, :attr:`.common.Situation.routes`) that the aircraft at ``fix`` has still to
+    fly: its waypoints from the first whose perpendicular to the leg ending there the
+    aircraft has not crossed; None when it has passed them all."""
+    wp = flying.array()
+    p = np.array([fix.north_m, fix.east_m])
+    for i in range(1, wp.shape[0]):
+        leg = wp[i] - wp[i - 1]
+        if float((p - wp[i]) @ leg) < 0.0:
+            return Route(agent=flying.agent, waypoints=flying.waypoints[i:])
+    return None
 
 
 def _prediction(
