@@ -42,6 +42,7 @@ from jsbsim_bridge.flights.survey import (
 )
 from jsbsim_bridge.flights.survey_closed_jsbsim import JsbsimFlyer
 from jsbsim_bridge.flights.survey_closed_kinematic import KinematicFlyer
+from jsbsim_bridge.pilots.path import L1_DAMPING, L1_PERIOD_BY_CHANNEL, L1_RANGE_M
 from systems.survey.closed_loop import (
     END_REASONS,
     Flyer,
@@ -58,6 +59,7 @@ from systems.survey.planning.common import (
     DEFAULT_STEP_M,
     MAX_HORIZON,
     PlannerSettings,
+    TrackerModel,
     exploration_course,
 )
 from systems.survey.planning.feasibility import keep_out
@@ -78,19 +80,27 @@ autopilot took 7.0 s to roll from wings level to its 25 deg bank limit (info-glo
 30 deg limit, isolated field from 2.5 km, seed 1; ``afcsim handling`` gives 11.4 s for
 a 30 deg change at full command, see ``docs/handling.md``)."""
 
-JSBSIM_KEEP_OUT_SIGMAS = 1.0
-"""Uncertainty guard of the keep-out in the JSBSim mode [standard deviations of its
-radius] (:attr:`systems.survey.planning.PlannerSettings.keep_out_sigmas`; 0 in the
-kinematic mode, whose study keeps its published results): the early fits put the
-keep-out 30 % short of the truth (321 +- 105 m against 463 m), and the airframe cannot
-turn away in the 9 s to the next estimate (``docs/planners.md``)."""
+KEEP_OUT_SIGMAS = 1.0
+"""Uncertainty guard of the keep-out in both modes [standard deviations of its radius]
+(:attr:`systems.survey.planning.PlannerSettings.keep_out_sigmas`): an early fit may put
+the keep-out 30 % short of the truth (321 +- 105 m against 463 m), and no aircraft turns
+away in the 9 s to the next estimate; planned with the rule at such an estimate, the
+point mass flew straight in and came to 330 m from the true centre before the next fit
+turned it away (``docs/planners.md``)."""
+
+KINEMATIC_KEEP_OUT_MARGIN_M = 25.0
+"""Guard distance of the keep-out in the kinematic mode [m]: the planners' prediction of
+the flown track (:mod:`systems.survey.planning.prediction`, Euler steps of 0.5 s) lay
+within 18-22 m of the point mass's own track (10 Hz Runge-Kutta) on turns of 60-180 deg
+next to the core (``docs/planners.md``)."""
 
 JSBSIM_KEEP_OUT_MARGIN_M = 100.0
 """Guard distance of the keep-out in the JSBSim mode [m]
-(:attr:`systems.survey.planning.PlannerSettings.keep_out_margin_m`; 0 in the kinematic
-mode): the AFC airframe's inward cross-track error where its track came closest to the
-centre, 40 to 155 m, as the L1 guidance converges onto a re-routed path
-(``docs/planners.md``)."""
+(:attr:`systems.survey.planning.PlannerSettings.keep_out_margin_m`; 25 m in the kinematic
+mode): how far the AFC airframe's track lies from the planners' prediction of it
+(:func:`jsbsim_tracker`): 37-113 m at most (p90 33-109 m) over turns of 60-180 deg
+next to the core, the prediction's point mass rolling and following its route faster
+than the airframe's AFC roll and autopilot do (``docs/planners.md``)."""
 
 ACCURACY_MARKS_PCT = (5.0, 1.0)
 """The error levels whose distance a run reports (``distance_to_pct``)."""
@@ -246,22 +256,50 @@ def start_fixes(config: ClosedSurveyConfig, truth: VortexField) -> tuple[Aircraf
     return tuple(out)
 
 
+def jsbsim_tracker(l1_period_s: float | None = None) -> TrackerModel:
+    """The JSBSim path pilot as the planners predict it (:class:`~systems.survey.planning.
+    common.TrackerModel`): L1 scheduled with the ground speed over the period
+    ``l1_period_s`` (None: the AFC channel's), divided by the distance to the reference
+    point (:mod:`jsbsim_bridge.pilots.path`); the roll's rate limit comes from
+    :data:`JSBSIM_ROLL_IN_S`."""
+    return TrackerModel(
+        l1_period_s=L1_PERIOD_BY_CHANNEL["afc"] if l1_period_s is None else l1_period_s,
+        l1_damping=L1_DAMPING,
+        l1_range_m=L1_RANGE_M,
+        exact_on_curves=True,
+    )
+
+
 def build_planner(
-    config: ClosedSurveyConfig, truth: VortexField, *, plan_agents: int | None = None
+    config: ClosedSurveyConfig,
+    truth: VortexField,
+    *,
+    plan_agents: int | None = None,
+    tracker: TrackerModel | None = None,
 ) -> Planner:
     """The configured planner (or the predetermined baseline round the true centre).
 
     ``plan_agents``: the aircraft of a predetermined plan's geometry (a multi-slalom's 2
     to 4 lines), of which the first ``config.agents`` paths are flown (None: as many as
-    ``config.agents``)."""
+    ``config.agents``). ``tracker``: the route follower the planner predicts its routes
+    with (None: the mode's; the JSBSim mode's for the AFC channel, :func:`jsbsim_tracker`)."""
     s = config.survey
+    if tracker is None:
+        tracker = (
+            jsbsim_tracker()
+            if s.mode == "jsbsim"
+            else TrackerModel(bank_time_constant_s=s.point_mass.bank_time_constant_s)
+        )
     common: dict[str, Any] = {
+        "tracker": tracker,
         "step_m": config.step_m,
         "airspeed_mps": s.point_mass.airspeed_mps,
         "bank_limit_rad": s.point_mass.bank_limit_rad,
         "roll_in_s": JSBSIM_ROLL_IN_S if s.mode == "jsbsim" else 0.0,
-        "keep_out_margin_m": JSBSIM_KEEP_OUT_MARGIN_M if s.mode == "jsbsim" else 0.0,
-        "keep_out_sigmas": JSBSIM_KEEP_OUT_SIGMAS if s.mode == "jsbsim" else 0.0,
+        "keep_out_margin_m": (
+            JSBSIM_KEEP_OUT_MARGIN_M if s.mode == "jsbsim" else KINEMATIC_KEEP_OUT_MARGIN_M
+        ),
+        "keep_out_sigmas": KEEP_OUT_SIGMAS,
     }
     try:
         if config.predetermined:
@@ -293,8 +331,10 @@ def run_closed_survey(config: ClosedSurveyConfig) -> ClosedSurveyRun:
     truth = build_field(s)
     model = VortexModel(embedded=s.field == "embedded", drift=s.fit_drift, sense=s.sense)
     starts = start_fixes(config, truth)
-    planner = build_planner(config, truth)
     flyer = CLOSED_FLYERS[s.mode](truth, starts, config)
+    flights = getattr(flyer, "flights", None)
+    tracker = jsbsim_tracker(flights[0].pilot.l1_period_s) if flights else None
+    planner = build_planner(config, truth, tracker=tracker)
     rngs = {f.agent: np.random.default_rng([s.seed, f.agent]) for f in starts}
 
     def measure_leg(states: FlightStates, agent: int) -> WindSamples:

@@ -89,6 +89,8 @@ def test_each_planner_family_flies_the_afc_airframe_in_the_loop(pair):
             continue
         cn, ce = run.model.centre(r.theta, r.t_s)
         for route in r.decision.routes:
+            if route is None:  # an escape kept the present route, checked when sent
+                continue
             pts = route.array()
             assert np.hypot(pts[:, 0] - cn, pts[:, 1] - ce).min() > r.decision.keep_out_m
     st = make_planner(planner).settings
@@ -221,7 +223,7 @@ def test_the_flown_track_stays_outside_the_true_keep_out():
     guards (info-global, 30 deg limit, isolated, from 2.5 km, 0.5 m/s noise, seed 1:
     closest approach 428 m against the 463 m keep-out): the AFC airframe's flown track
     now stays outside the keep-out of the TRUE vortex, the estimate is as good, and the
-    kinematic twin's planner is the unguarded one."""
+    kinematic twin plans with the guard of its own prediction error."""
     kw = {"heading_limit_deg": 30.0, "field": "isolated"}
     run = run_closed_survey(_config("info-global", **kw))
     s = run.summary
@@ -237,4 +239,7 @@ def test_the_flown_track_stays_outside_the_true_keep_out():
     jsb = build_planner(_config("info-global", **kw), run.field).settings
     kin = build_planner(_config("info-global", mode="kinematic", **kw), run.field).settings
     assert (jsb.roll_in_s, jsb.keep_out_margin_m, jsb.keep_out_sigmas) == (7.0, 100.0, 1.0)
-    assert (kin.roll_in_s, kin.keep_out_margin_m, kin.keep_out_sigmas) == (0.0, 0.0, 0.0)
+    assert (kin.roll_in_s, kin.keep_out_margin_m, kin.keep_out_sigmas) == (0.0, 25.0, 1.0)
+    # Each mode predicts its routes with its own follower (docs/planners.md).
+    assert jsb.tracker.l1_period_s == 50.0 and jsb.tracker.exact_on_curves
+    assert kin.tracker.l1_period_s is None and kin.tracker.l1_m == 200.0

@@ -149,3 +149,36 @@ def test_every_planner_writes_its_files(tmp_path):
         for f in ("history.csv", "plan.csv", "tracks.json"):
             assert (out / f).is_file()
     assert (tmp_path / "fisher" / "planner.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("planner", "noise", "seed", "start_m", "before_m"),
+    [
+        ("info-relative", 0.5, 3, 2500.0, 301.8),
+        ("info-global", 0.0, 1, 5000.0, 422.0),
+        ("info-relative-30", 0.5, 2, 2500.0, 459.0),
+    ],
+)
+def test_the_point_mass_stays_out_of_the_true_keep_out(planner, noise, seed, start_m, before_m):
+    """Study cases whose point mass flew into the TRUE vortex's keep-out (463 m) while
+    every planned corner and turn lay outside the estimated one: the planners without a
+    heading limit plan corners the aircraft cannot turn (closest approach ``before_m``
+    before the planners predicted their routes' flown tracks, even with ideal data);
+    now every sample of the flown track is feasible under the true rule."""
+    from systems.survey.planning.feasibility import keep_out
+
+    run = run_closed_survey(
+        _config(
+            planner.removesuffix("-30"),
+            noise=noise,
+            seed=seed,
+            start_distance_m=start_m,
+            heading_limit_deg=30.0 if planner.endswith("-30") else None,
+        )
+    )
+    assert run.summary["status"] == "completed"
+    rule = keep_out(run.model, run.field.theta(run.model), 45.0, 2.0 / 3.0)
+    (tr,) = run.tracks
+    assert rule.feasible(tr.states.north, tr.states.east).all()
+    assert run.summary["standoff_m"] > rule.radius_m > before_m
+    assert max(abs(v) for v in run.summary["error_pct"].values()) < 1.0

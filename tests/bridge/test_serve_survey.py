@@ -164,7 +164,10 @@ def test_the_live_loop_decides_as_the_jsbsim_closed_loop():
             b.decision.kind if b.decision else None
         )
         if a.decision and a.decision.routes:
-            assert np.array_equal(a.decision.routes[0].array(), b.decision.routes[0].array())
+            ra, rb = a.decision.routes[0], b.decision.routes[0]
+            assert (ra is None) == (rb is None)  # None: an escape kept the present route
+            if ra is not None:
+                assert np.array_equal(ra.array(), rb.array())
     assert np.array_equal(live.theta, batch.estimate.theta)
 
 

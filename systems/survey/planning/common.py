@@ -142,14 +142,15 @@ class PlannerSettings:
         mass); the closed loop's JSBSim mode sets the AFC airframe's measured figure.
     keep_out_margin_m
         Guard distance added to the keep-out [m] (>= 0, :mod:`.feasibility`): covers how
-        far inside its planned turns the aircraft flying the routes may come. 0 for the
-        kinematic point mass; the closed loop's JSBSim mode sets a measured figure.
+        far the aircraft's track may lie from its prediction (:mod:`.prediction`). The
+        closed loop sets each mode's measured figure (25 m for the point mass, 100 m
+        for the JSBSim AFC airframe); 0: none.
     keep_out_sigmas
         Further guard [standard deviations of the keep-out radius] (>= 0): the keep-out
         grows by this many standard deviations of its radius at the estimate's
         covariance (:func:`.feasibility.radius_sigma_m`), so that a poor early estimate
         keeps the aircraft as far out as its uncertainty says it may need to be. 0: the
-        rule at the estimate alone (the kinematic study's setting).
+        rule at the estimate alone; the closed loop sets 1 in both modes.
     tracker
         The route follower that flies the routes (:class:`TrackerModel`): the planners
         predict every route's flown track with it before they send it

@@ -29,14 +29,16 @@ bounds where a course change takes the aircraft, with or without a heading limit
 infeasible point (the outer root of v_theta(r) + Vb = f V, at least Rc): the ground
 station draws it; the planners test points with :meth:`KeepOut.feasible`.
 
-Guards (:func:`planning_keep_out`, all 0 for the kinematic point mass): an aircraft that
-does not fly its routes as planned (the JSBSim AFC airframe's slow roll and its L1
-guidance converging onto a path re-routed from where it is) may come closer to the
-centre than its planned points; with a guard distance ``margin_m`` a point is feasible
-only if the point that much nearer the estimated centre is (in the isolated field: the
-keep-out circle grown by the margin). A poor early estimate may put the keep-out far
-short of the truth; ``keep_out_sigmas`` grows the margin by that many standard
-deviations of the radius at the estimate's covariance (:func:`radius_sigma_m`).
+The planners also fly every route they choose on a model of the aircraft before they
+send it (:mod:`.prediction`): the predicted track, not only the planned points, must be
+feasible.
+
+Guards (:func:`planning_keep_out`): the prediction is a model, so the aircraft's track
+may lie some way from it; with a guard distance ``margin_m`` a point is feasible only if
+the point that much nearer the estimated centre is (in the isolated field: the keep-out
+circle grown by the margin). A poor early estimate may put the keep-out far short of
+the truth; ``keep_out_sigmas`` grows the margin by that many standard deviations of the
+radius at the estimate's covariance (:func:`radius_sigma_m`).
 """
 
 from __future__ import annotations
