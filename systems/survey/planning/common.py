@@ -364,6 +364,12 @@ def wrap_angle(a: Any) -> Any:
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def same_course(a: Any, b: Any) -> Any:
+    """Whether courses are the same (to 1e-9 rad, whatever their turns of 2 pi): how a
+    planner recognises the first course of a plan it has struck out."""
+    return np.abs(wrap_angle(np.asarray(a) - np.asarray(b))) < 1e-9
+
+
 def bearing(from_n: Any, from_e: Any, to_n: Any, to_e: Any) -> Any:
     """Bearing from one point to another, from north clockwise [rad]."""
     return np.arctan2(np.asarray(to_e) - from_e, np.asarray(to_n) - from_n)

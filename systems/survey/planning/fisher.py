@@ -56,11 +56,11 @@ from .common import (
     exploration_decision,
     positions_along,
     route_of,
+    same_course,
     sequences,
     situation_covariance,
     step_offsets,
     step_points,
-    wrap_angle,
 )
 from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .moves import escape, holding_route
@@ -228,7 +228,7 @@ class FisherPlanner:
                 break
             for a in unsafe:
                 ok, seq = cands[a][3], cands[a][4]
-                ok &= np.abs(wrap_angle(seq[:, 0] - seq[choice[a], 0])) > 1e-9
+                ok &= ~same_course(seq[:, 0], seq[choice[a], 0])
         routes: list[Route | None] = []
         escaped = False
         for a, fix in enumerate(situation.fixes):

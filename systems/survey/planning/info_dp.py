@@ -35,10 +35,10 @@ from .common import (
     Situation,
     exploration_decision,
     route_of,
+    same_course,
     situation_covariance,
     step_offsets,
     step_points,
-    wrap_angle,
 )
 from .feasibility import KeepOut, planning_keep_out, steps_feasible
 from .information import (
@@ -212,8 +212,8 @@ def _striking(cost: StageCost, banned: list[float]) -> StageCost:
     ) -> np.ndarray:
         c = cost(north, east, prev, course, depth)
         if depth == 0:
-            hit = np.abs(wrap_angle(np.asarray(course)[..., None] - struck)) < 1e-9
-            c = np.where(hit.any(axis=-1), math.inf, c)
+            hit = same_course(np.asarray(course)[..., None], struck).any(axis=-1)
+            c = np.where(hit, math.inf, c)
         return c
 
     return out

@@ -22,6 +22,7 @@ from .common import (
     PlannerSettings,
     Route,
     route_of,
+    same_course,
     step_offsets,
     wrap_angle,
 )
@@ -69,8 +70,7 @@ def steer(
         cand = np.r_[first, options[np.argsort(np.abs(wrap_angle(options - want)), kind="stable")]]
         ok = steps_feasible(keep, n, e, np.full(cand.shape, c), cand, t, settings)
         if depth == 0 and banned:
-            hit = np.abs(wrap_angle(cand[:, None] - np.asarray(banned)[None, :])) < 1e-9
-            ok &= ~hit.any(axis=1)
+            ok &= ~same_course(cand[:, None], np.asarray(banned)[None, :]).any(axis=1)
         if ok.any():
             pick = cand[int(np.argmax(ok))]
         else:

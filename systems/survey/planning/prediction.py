@@ -90,14 +90,11 @@ def estimated_wind(model: VortexModel, theta: FloatArray) -> WindFunction:
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class FlownPrediction:
-    """A predicted track: points (north, east) [m] at times t [s], and the state at its
-    end (air heading chi and bank phi [rad])."""
+    """A predicted track: points (north, east) [m] at times t [s]."""
 
     north: FloatArray
     east: FloatArray
     t: FloatArray
-    chi: float
-    phi: float
 
 
 class _PointMass:
@@ -172,7 +169,7 @@ def predict_route(
             exact_on_curves=tm.exact_on_curves,
         )
     except ValueError:  # every waypoint where the aircraft is
-        return _prediction([pm.n], [pm.e], [pm.t], pm), _fix_of(fix.agent, pm)
+        return _prediction([pm.n], [pm.e], [pm.t]), _fix_of(fix.agent, pm)
     steps = int((2.0 * tracker.length_m / settings.airspeed_mps + 60.0) / tm.dt_s)
     lo, hi = tm.l1_range_m
     scale = tm.l1_damping * tm.l1_period_s / math.pi if tm.l1_period_s is not None else None
@@ -187,7 +184,7 @@ def predict_route(
         ns.append(pm.n)
         es.append(pm.e)
         ts.append(pm.t)
-    return _prediction(ns, es, ts, pm), _fix_of(fix.agent, pm)
+    return _prediction(ns, es, ts), _fix_of(fix.agent, pm)
 
 
 def predict_way_out(
@@ -215,7 +212,7 @@ def predict_way_out(
         ns.append(pm.n)
         es.append(pm.e)
         ts.append(pm.t)
-    return _prediction(ns, es, ts, pm)
+    return _prediction(ns, es, ts)
 
 
 def route_is_safe(fix: AircraftFix, route: Route, keep: KeepOut, settings: PlannerSettings) -> bool:
@@ -262,12 +259,8 @@ def remaining_route(flying: Route, fix: AircraftFix) -> Route | None:
     return None
 
 
-def _prediction(
-    ns: list[float], es: list[float], ts: list[float], pm: _PointMass
-) -> FlownPrediction:
-    return FlownPrediction(
-        north=np.asarray(ns), east=np.asarray(es), t=np.asarray(ts), chi=pm.chi, phi=pm.phi
-    )
+def _prediction(ns: list[float], es: list[float], ts: list[float]) -> FlownPrediction:
+    return FlownPrediction(north=np.asarray(ns), east=np.asarray(es), t=np.asarray(ts))
 
 
 def _fix_of(agent: int, pm: _PointMass) -> AircraftFix:
